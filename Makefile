@@ -1,0 +1,26 @@
+# Two commands do all the set-up on a fresh machine (each creates .venv when it is missing):
+#   make demo   runs the main job
+#   make test   runs the tests
+PYTHON ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+
+.PHONY: demo test urdf clean
+
+$(BIN)/.installed: pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -e ".[test]"
+	touch $@
+
+demo: $(BIN)/.installed
+	$(BIN)/harpy-wbc info
+
+test: $(BIN)/.installed
+	$(BIN)/python -m pytest
+
+urdf: $(BIN)/.installed
+	$(BIN)/python scripts/generate_urdf.py
+
+clean:
+	rm -rf $(VENV) build *.egg-info

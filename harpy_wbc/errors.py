@@ -1,0 +1,31 @@
+"""Typed exceptions of harpy_wbc.
+
+Every error the package raises on bad input is a :class:`HarpyError`, with a message that names
+the bad value and, where there is one, the allowed range.
+"""
+
+from __future__ import annotations
+
+
+class HarpyError(Exception):
+    """Base class of every error harpy_wbc raises on purpose."""
+
+
+class ModelError(HarpyError):
+    """The robot description (URDF or parameter file) is missing, malformed or inconsistent."""
+
+
+class ParameterError(HarpyError, ValueError):
+    """A parameter is missing, of the wrong type, or out of its allowed range."""
+
+
+class UnreachableError(HarpyError, ValueError):
+    """A foot target lies outside the leg's workspace.
+
+    Attributes:
+        distance: how far outside the workspace the target is, in metres (> 0).
+    """
+
+    def __init__(self, message: str, distance: float):
+        super().__init__(message)
+        self.distance = float(distance)
