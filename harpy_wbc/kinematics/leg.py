@@ -170,6 +170,9 @@ def thesis_angles(side: str, foot, geometry: LegGeometry | None = None) -> dict[
 def leg_ik(side: str, foot, geometry: LegGeometry | None = None) -> np.ndarray:
     """Joint angles ``[hip_frontal, hip_sagittal, knee]`` (rad) that put the foot at ``foot``.
 
+    The workspace is the walking one: the foot below the hip sagittal joint in the leg plane, at a
+    distance from it between the folded and the straight leg, and at least ``l2`` from the frontal axis.
+
     ``foot`` is the foot point relative to O (the hip frontal joint), in the base frame, with the ankle
     spring at rest (m). The knee-forward branch is returned (the pantograph cannot invert the knee).
 

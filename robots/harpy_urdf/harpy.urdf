@@ -26,7 +26,7 @@
       <geometry><box size="0.14 0.16 0.2"/></geometry>
     </collision>
     <visual>
-      <origin xyz="-0.028 0 0.14" rpy="0 0 0"/>
+      <origin xyz="-0.028 0 0.15" rpy="0 0 0"/>
       <geometry><box size="0.04 0.53 0.02"/></geometry>
       <material name="carbon"/>
     </visual>
@@ -50,7 +50,7 @@
   <joint name="left_thruster_joint" type="fixed">
     <parent link="base_link"/>
     <child link="left_thruster"/>
-    <origin xyz="-0.028 0.265 0.18" rpy="0 0 0"/>
+    <origin xyz="-0.028 0.265 0.19" rpy="0 0 0"/>
   </joint>
   <link name="left_hip">
     <inertial>
@@ -192,7 +192,7 @@
   <joint name="right_thruster_joint" type="fixed">
     <parent link="base_link"/>
     <child link="right_thruster"/>
-    <origin xyz="-0.028 -0.265 0.18" rpy="0 0 0"/>
+    <origin xyz="-0.028 -0.265 0.19" rpy="0 0 0"/>
   </joint>
   <link name="right_hip">
     <inertial>

@@ -1,0 +1,1 @@
+"""State estimation: the thesis's IMU filter chain."""

@@ -1,0 +1,1 @@
+"""Gait building blocks: Bezier curves, the thesis's swing curve, gait schedules."""
