@@ -1,0 +1,1 @@
+"""The simulated plant: MuJoCo built from Harpy's URDF."""

@@ -1,0 +1,59 @@
+r"""Ducted-fan thrusters as the plant sees them: one-way thrust, spin-up lag, failure.
+
+Each fan follows its command through a first-order lag, :math:`\dot f = (f_{cmd} - f) / \tau`
+(``thruster.time_constant``), with the command clipped to ``[min_thrust, max_thrust]``. A failed fan
+gives no force from its failure time on. The force acts at the thruster frame's origin along its +z
+axis tilted by the gimbal angle about the frame's y axis.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from harpy_wbc.errors import ParameterError
+
+
+class ThrusterBank:
+    """The two fans ``[left, right]``: lagged, clipped, failable thrust (N)."""
+
+    def __init__(self, max_thrust: float, time_constant: float, gimbal_range: float, min_thrust: float = 0.0):
+        if not time_constant >= 0:
+            raise ParameterError(f"thruster time constant must be >= 0 s, got {time_constant!r}")
+        self.min_thrust = float(min_thrust)
+        self.max_thrust = float(max_thrust)
+        self.time_constant = float(time_constant)
+        self.gimbal_range = float(gimbal_range)
+        self.thrust = np.zeros(2)
+        self.failed = np.zeros(2, dtype=bool)
+        self.failure_time = [math.inf, math.inf]
+
+    def fail(self, side: str, time: float) -> None:
+        """Make a fan stop at ``time`` (s)."""
+        if side not in ("left", "right"):
+            raise ParameterError(f"thruster side must be 'left' or 'right', got {side!r}")
+        self.failure_time[0 if side == "left" else 1] = float(time)
+
+    def clip_command(self, command) -> np.ndarray:
+        """The command as the ESCs can follow it: finite values only, within the thrust range."""
+        cmd = np.asarray(command, dtype=float).reshape(2)
+        cmd = np.where(np.isfinite(cmd), cmd, 0.0)
+        return np.clip(cmd, self.min_thrust, self.max_thrust)
+
+    def step(self, command, t: float, dt: float) -> np.ndarray:
+        """Advance the fans by ``dt`` seconds toward ``command`` (N); returns the thrust now (N)."""
+        cmd = self.clip_command(command)
+        if self.time_constant == 0:
+            self.thrust = cmd.copy()
+        else:
+            a = 1.0 - math.exp(-dt / self.time_constant)  # exact for a constant command over dt
+            self.thrust = self.thrust + a * (cmd - self.thrust)
+        self.failed = np.array([t >= self.failure_time[0], t >= self.failure_time[1]])
+        self.thrust[self.failed] = 0.0
+        return self.thrust.copy()
+
+    def direction(self, rotation: np.ndarray, gimbal: float) -> np.ndarray:
+        """World thrust direction for a thruster frame rotation and a gimbal angle (clipped to range)."""
+        g = float(np.clip(gimbal if math.isfinite(gimbal) else 0.0, -self.gimbal_range, self.gimbal_range))
+        return rotation @ np.array([math.sin(g), 0.0, math.cos(g)])

@@ -1,0 +1,57 @@
+"""The data that passes between layers: measurements from the plant, commands to it.
+
+These small dataclasses are the only thing the plant, the estimators, the controllers and the
+scenarios share, so any layer can be swapped (MuJoCo for hardware, the QP for the IK position path).
+Joint vectors follow ``harpy_wbc.model.robot.ACTUATED_JOINTS`` (left hip_frontal, hip_sagittal,
+knee, then right); thruster vectors are ``[left, right]``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+DRIVE_MODES = ("position", "torque")
+
+
+@dataclass
+class Measurement:
+    """What the plant reports after a control period.
+
+    Attributes:
+        t: time (s).
+        q: configuration in Pinocchio's layout (nq = 15): base position (world, m), base quaternion
+            (x, y, z, w), joint angles (rad), ankle springs (m).
+        v: velocity in Pinocchio's layout (nv = 14): base linear and angular velocity in the base frame
+            (m/s, rad/s), joint rates.
+        imu_rpy: IMU roll, pitch, yaw (rad), with the sensor's noise and spikes.
+        imu_gyro: IMU angular rate in the base frame (rad/s), noisy.
+        foot_forces: ground reaction force on each foot, world frame (N), from the simulator's contacts.
+        thrust: thrust each fan produces now (N), after its spin-up lag and any failure.
+    """
+
+    t: float
+    q: np.ndarray
+    v: np.ndarray
+    imu_rpy: np.ndarray
+    imu_gyro: np.ndarray
+    foot_forces: dict
+    thrust: np.ndarray
+
+
+@dataclass
+class Command:
+    """What a controller sends to the plant for the next control period.
+
+    Attributes:
+        joint_position: position-servo targets (rad), used in ``position`` drive mode.
+        joint_torque: joint torques (N m), used in ``torque`` drive mode.
+        thrust: wanted thrust per fan (N), one-way, at most the fan's maximum.
+        gimbal: thrust-vector tilt about each thruster's y axis (rad), within the gimbal range.
+    """
+
+    joint_position: np.ndarray = field(default_factory=lambda: np.zeros(6))
+    joint_torque: np.ndarray = field(default_factory=lambda: np.zeros(6))
+    thrust: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    gimbal: np.ndarray = field(default_factory=lambda: np.zeros(2))
