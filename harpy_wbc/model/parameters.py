@@ -54,7 +54,7 @@ _REQUIRED: dict[tuple[str, str], tuple[int, bool]] = {
     **{
         ("thruster", k): (0, True)
         for k in ("max_thrust", "time_constant", "gimbal_range", "exhaust_velocity",
-                  "esc_current_limit", "esc_voltage")
+                  "esc_current_limit", "esc_voltage", "figure_of_merit", "air_density")
     },
     ("thruster", "min_thrust"): (0, False),
     ("contact", "friction"): (0, True),

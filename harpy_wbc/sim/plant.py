@@ -252,8 +252,9 @@ class HarpyPlant:
             for i, body in enumerate(self._thruster_body):
                 direction = self.thrusters.direction(d.xmat[body].reshape(3, 3), command.gimbal[i])
                 d.xfrc_applied[body, :3] = thrust[i] * direction
+            tick = int(round(d.time / dt))
             for t_imp, impulse in self._impulses:
-                if t_imp <= d.time < t_imp + dt - 1e-12:
+                if tick == int(round(t_imp / dt)):  # exactly one physics step, free of float drift
                     d.xfrc_applied[self._base_id, :3] += impulse / dt
             mujoco.mj_step(self.model, d)
         return self.measure()
@@ -323,3 +324,25 @@ class HarpyPlant:
         mujoco.mj_subtreeVel(self.model, d)
         root = self.model.body_rootid[self._base_id]
         return d.subtree_com[root].copy(), d.subtree_linvel[root].copy()
+
+    def foot_positions(self) -> np.ndarray:
+        """World positions of the two foot frames (2 x 3, m), [left, right]."""
+        return np.array([self.data.xpos[self._foot_body[s]] for s in ("left", "right")])
+
+    def joint_torques(self) -> np.ndarray:
+        """Torques the six drives apply now (N m), after their saturation."""
+        return self.data.actuator_force[self._act_ids].copy()
+
+    def joint_velocities(self) -> np.ndarray:
+        """Rates of the six actuated joints (rad/s)."""
+        return self.data.qvel[self._mj_v[:6]].copy()
+
+    def other_body_on_ground(self) -> bool:
+        """True when a robot body other than a foot touches the terrain."""
+        return self.contact_forces()[1]
+
+    def true_rpy(self) -> np.ndarray:
+        """The base's roll, pitch, yaw (rad) from the simulator, without sensor noise."""
+        quat = np.zeros(4)
+        mujoco.mju_mat2Quat(quat, self.data.xmat[self._base_id])
+        return _quat_wxyz_to_rpy(*quat)

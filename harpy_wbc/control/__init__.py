@@ -1,0 +1,1 @@
+"""Controllers: each maps a Measurement to a Command."""

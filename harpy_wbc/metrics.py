@@ -1,0 +1,118 @@
+"""The metrics of a run (``../shared/DESIGN.md`` section 4), computed from the simulator's log.
+
+Definitions, all from MuJoCo's state and contact forces, never from the controller's plan:
+
+* ``fell``: the base below 40 % of its nominal height above the ground, |roll| or |pitch| above
+  60 deg, or a body other than a foot touching the ground, at any tick.
+* ``distance_m``: base displacement along the direction of travel; ``mean_speed_mps`` that over the
+  time since the walk started.
+* ``max_friction_ratio``: the largest ``|f_t| / f_n`` of a foot in stance (f_n > 2 N).
+* ``max_foot_slip_m``: the largest horizontal travel of a foot within one contact (f_n > 2 N).
+* ``thrust_energy_j``: the fans' electrical energy (``harpy_wbc.energy``); ``joint_energy_j`` the
+  drives' positive mechanical work plus the magnitude of their negative work, ``sum |tau qdot| dt``
+  sampled at the control rate; ``cost_of_transport`` = their sum / (m g distance), null when the
+  robot travelled less than 5 cm.
+* ``limit_violations``: commands outside torque, joint-range, thrust or gimbal limits, or not finite
+  (each entry of each tick counts once); the controller must keep it at 0.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from harpy_wbc.energy import thrust_energy
+
+CONTACT_FORCE_N = 2.0
+FALL_HEIGHT_FRACTION = 0.4
+FALL_ANGLE = math.radians(60.0)
+GRAVITY = 9.81
+
+
+def fallen(base_position, rpy, other_contact: bool, nominal_height: float, ground_height) -> bool:
+    """The fall test of one instant (see module doc); ``ground_height(x, y)`` is the terrain under the base."""
+    low = base_position[2] - ground_height(base_position[0], base_position[1]) < FALL_HEIGHT_FRACTION * nominal_height
+    return bool(low or abs(rpy[0]) > FALL_ANGLE or abs(rpy[1]) > FALL_ANGLE or other_contact)
+
+
+def fall_flags(log, nominal_height: float, ground_height) -> np.ndarray:
+    """The fall test at every tick of a log."""
+    return np.array([fallen(q[:3], rpy, other > 0.5, nominal_height, ground_height)
+                     for q, rpy, other in zip(log.q, log.imu_true_rpy, log.other_contact)])
+
+
+def foot_slip(log) -> float:
+    """Largest horizontal travel of a foot during one contact (m)."""
+    worst = 0.0
+    for i in range(2):
+        start = None
+        for pos, force in zip(log.foot_pos[:, i], log.foot_force[:, i]):
+            if force[2] > CONTACT_FORCE_N:
+                if start is None:
+                    start = pos[:2]
+                worst = max(worst, float(np.linalg.norm(pos[:2] - start)))
+            else:
+                start = None
+    return worst
+
+
+def _percentiles(values) -> dict:
+    values = np.asarray(values, dtype=float)
+    if values.size == 0:
+        return {"median": None, "p99": None}
+    return {"median": round(float(np.median(values)), 2), "p99": round(float(np.percentile(values, 99)), 2)}
+
+
+def compute_metrics(log, setup, params: dict, scenario: str, seed: int, wall_time: float, violations: int,
+                    qp_failures: int | None = None, mpc_failures: int | None = None, mpc_us=None) -> dict:
+    """The metrics JSON object of one run."""
+    robot = setup.plant.robot
+    t = log.t
+    sim_time = float(t[-1]) if len(t) else 0.0
+    falls = fall_flags(log, setup.nominal_height, setup.plant.config.terrain.height)
+    direction = np.asarray(setup.travel_direction, dtype=float)
+    direction = direction / np.linalg.norm(direction)
+    start = np.searchsorted(t, setup.walk_start)
+    start = min(start, len(t) - 1)
+    distance = float(direction @ (log.q[-1, :2] - log.q[start, :2]))
+    moving_time = max(sim_time - float(t[start]), 1e-9)
+    forces = log.foot_force
+    normal = forces[:, :, 2]
+    tangential = np.linalg.norm(forces[:, :, :2], axis=2)
+    stance = normal > CONTACT_FORCE_N
+    friction_ratio = float(np.max(tangential[stance] / normal[stance])) if stance.any() else 0.0
+    e_thrust = thrust_energy(t, log.thrust, robot.params)
+    e_joint = float(np.sum(np.abs(log.joint_torque * log.joint_vel)) * setup.plant.config.control_dt)
+    weight = robot.mass * GRAVITY
+    metrics = {
+        "scenario": scenario,
+        "params": params,
+        "seed": seed,
+        "sim_time_s": round(sim_time, 4),
+        "wall_time_s": round(wall_time, 3),
+        "realtime_factor": round(sim_time / wall_time, 2) if wall_time > 0 else None,
+        "fell": bool(falls.any()),
+        "fall_time_s": round(float(t[np.argmax(falls)]), 3) if falls.any() else None,
+        "success": False,
+        "distance_m": round(distance, 4),
+        "mean_speed_mps": round(distance / moving_time, 4),
+        "max_roll_deg": round(float(np.degrees(np.max(np.abs(log.imu_true_rpy[:, 0])))), 3),
+        "max_pitch_deg": round(float(np.degrees(np.max(np.abs(log.imu_true_rpy[:, 1])))), 3),
+        "thrust_mean_n": [round(float(x), 3) for x in log.thrust.mean(axis=0)],
+        "thrust_max_n": [round(float(x), 3) for x in log.thrust.max(axis=0)],
+        "thrust_energy_j": round(e_thrust, 2),
+        "joint_energy_j": round(e_joint, 2),
+        "cost_of_transport": round((e_thrust + e_joint) / (weight * distance), 3) if distance > 0.05 else None,
+        "max_friction_ratio": round(friction_ratio, 4),
+        "max_foot_slip_m": round(foot_slip(log), 4),
+        "limit_violations": int(violations),
+        "qp_failures": qp_failures,
+        "mpc_failures": mpc_failures,
+        "controller_tick_us": _percentiles(log.tick_us),
+        "mpc_solve_us": _percentiles(mpc_us) if mpc_us is not None else {"median": None, "p99": None},
+    }
+    if setup.extra_metrics is not None:
+        metrics.update(setup.extra_metrics(log))
+    metrics["success"] = bool(setup.success(log, metrics))
+    return metrics

@@ -1,0 +1,135 @@
+"""What a scenario is: its documented keys, and the set-up it builds (plant, controller, criteria).
+
+A scenario's keys are typed, with a default and an allowed range or set of choices; ``--set KEY=VALUE``
+on the command line is parsed by :meth:`Key.parse`, and an unknown key, an unparsable value or a value
+out of range raises :class:`~harpy_wbc.errors.ParameterError` naming it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+from harpy_wbc.errors import ParameterError
+from harpy_wbc.sim.plant import HarpyPlant
+from harpy_wbc.types import Command, Measurement
+
+_TRUE = {"1", "true", "on", "yes"}
+_FALSE = {"0", "false", "off", "no"}
+
+
+@dataclass(frozen=True)
+class Key:
+    """One ``--set`` key of a scenario.
+
+    Attributes:
+        name: the key.
+        default: its value when not set (its type sets the key's type: float, int, bool or str).
+        help: one line, with the unit.
+        low, high: inclusive range of a number.
+        choices: allowed values of a string.
+    """
+
+    name: str
+    default: Any
+    help: str
+    low: float | None = None
+    high: float | None = None
+    choices: tuple[str, ...] | None = None
+
+    def describe(self) -> str:
+        if self.choices:
+            allowed = "|".join(self.choices)
+        elif isinstance(self.default, bool):
+            allowed = "on|off"
+        else:
+            allowed = f"{self.low} .. {self.high}"
+        default = ("on" if self.default else "off") if isinstance(self.default, bool) else self.default
+        return f"{self.name}={default}  ({allowed})  {self.help}"
+
+    def check(self, value: Any) -> Any:
+        """Check a value of the key's type against its range or choices."""
+        if isinstance(self.default, bool):
+            if not isinstance(value, bool):
+                raise ParameterError(f"{self.name} must be on or off, got {value!r}")
+            return value
+        if isinstance(self.default, str):
+            if self.choices and value not in self.choices:
+                raise ParameterError(f"{self.name} must be one of {', '.join(self.choices)}, got {value!r}")
+            return value
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise ParameterError(f"{self.name} must be a finite number, got {value!r}")
+        if (self.low is not None and value < self.low) or (self.high is not None and value > self.high):
+            raise ParameterError(f"{self.name}={value} is out of range [{self.low}, {self.high}]")
+        return int(value) if isinstance(self.default, int) else float(value)
+
+    def parse(self, text: str) -> Any:
+        """Parse a command-line string into the key's type and check it."""
+        if isinstance(self.default, bool):
+            low = text.strip().lower()
+            if low in _TRUE:
+                return True
+            if low in _FALSE:
+                return False
+            raise ParameterError(f"{self.name} must be on or off, got {text!r}")
+        if isinstance(self.default, str):
+            return self.check(text)
+        try:
+            value = int(text) if isinstance(self.default, int) else float(text)
+        except ValueError:
+            kind = "an integer" if isinstance(self.default, int) else "a number"
+            raise ParameterError(f"{self.name} must be {kind}, got {text!r}") from None
+        return self.check(value)
+
+
+@dataclass
+class ScenarioSetup:
+    """Everything a run needs, built by a scenario from its parameters.
+
+    Attributes:
+        plant: the simulated robot and world, reset to its initial state.
+        controller: maps a Measurement to a Command (with ``.log`` dict of its internals, optional).
+        success: judges the run from its log and metrics (the simulator's own state).
+        nominal_height: standing base height above the ground (m), for the fall test.
+        travel_direction: unit vector (x, y) of the intended travel, for distance and speed.
+        walk_start: time (s) the robot is meant to start moving.
+        extra_metrics: scenario-specific metrics from the log.
+    """
+
+    plant: HarpyPlant
+    controller: Callable[[Measurement], Command]
+    success: Callable[[Any, dict], bool]
+    nominal_height: float
+    travel_direction: tuple[float, float] = (1.0, 0.0)
+    walk_start: float = 0.0
+    extra_metrics: Callable[[Any], dict] | None = None
+
+
+@dataclass
+class Scenario:
+    """A named closed-loop experiment: documented keys and a builder of its set-up."""
+
+    name: str
+    summary: str
+    keys: tuple[Key, ...]
+    build: Callable[[dict, int], ScenarioSetup]
+    duration: float
+    success_doc: str
+    script: str = ""
+    notes: list[str] = field(default_factory=list)
+
+    def key(self, name: str) -> Key:
+        for key in self.keys:
+            if key.name == name:
+                return key
+        known = ", ".join(k.name for k in self.keys)
+        raise ParameterError(f"scenario {self.name!r} has no key {name!r} (its keys: {known})")
+
+    def resolve(self, overrides: dict[str, Any] | None = None) -> dict[str, Any]:
+        """Every effective parameter: the defaults with ``overrides`` (strings are parsed) applied."""
+        params = {k.name: k.default for k in self.keys}
+        for name, value in (overrides or {}).items():
+            key = self.key(name)
+            params[name] = key.parse(value) if isinstance(value, str) else key.check(value)
+        return params

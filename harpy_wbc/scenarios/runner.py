@@ -1,0 +1,111 @@
+"""Run a scenario in closed loop: plant and controller, tick by tick, logged and measured.
+
+Every command is checked against the robot's limits before it reaches the plant; a command entry
+that is not finite is replaced by the previous command's and counted as a limit violation, so no NaN
+ever reaches an actuator.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from harpy_wbc.metrics import compute_metrics, fallen
+from harpy_wbc.model.robot import ACTUATED_JOINTS
+from harpy_wbc.scenarios.base import ScenarioSetup
+from harpy_wbc.scenarios.log import SimLog
+from harpy_wbc.types import Command
+
+STOP_AFTER_FALL_S = 0.5
+
+
+@dataclass
+class RunResult:
+    metrics: dict
+    log: SimLog
+    setup: ScenarioSetup
+
+
+def command_violations(command: Command, setup: ScenarioSetup) -> int:
+    """How many entries of ``command`` are outside the robot's limits or not finite."""
+    plant = setup.plant
+    robot = plant.robot
+    p = robot.params
+    count = 0
+    if plant.config.drive_mode == "position":
+        q = np.asarray(command.joint_position, dtype=float)
+        lower = robot.model.lowerPositionLimit[[robot.q_index[n] for n in ACTUATED_JOINTS]]
+        upper = robot.model.upperPositionLimit[[robot.q_index[n] for n in ACTUATED_JOINTS]]
+        count += int(np.sum(~np.isfinite(q) | (q < lower - 1e-9) | (q > upper + 1e-9)))
+    else:
+        tau = np.asarray(command.joint_torque, dtype=float)
+        count += int(np.sum(~np.isfinite(tau) | (np.abs(tau) > p.drive.peak_torque + 1e-9)))
+    f = np.asarray(command.thrust, dtype=float)
+    count += int(np.sum(~np.isfinite(f) | (f < p.thruster.min_thrust - 1e-9) | (f > p.thruster.max_thrust + 1e-9)))
+    g = np.asarray(command.gimbal, dtype=float)
+    count += int(np.sum(~np.isfinite(g) | (np.abs(g) > p.thruster.gimbal_range + 1e-9)))
+    return count
+
+
+def _sanitize(command: Command, previous: Command) -> Command:
+    def clean(new, old):
+        new = np.asarray(new, dtype=float)
+        return np.where(np.isfinite(new), new, old)
+
+    return Command(joint_position=clean(command.joint_position, previous.joint_position),
+                   joint_torque=clean(command.joint_torque, np.zeros(6)),
+                   thrust=clean(command.thrust, np.zeros(2)), gimbal=clean(command.gimbal, np.zeros(2)))
+
+
+def run_setup(setup: ScenarioSetup, scenario: str, params: dict, duration: float, seed: int,
+              progress=None) -> RunResult:
+    """Run a built set-up for ``duration`` seconds; ``progress(fraction)`` is called now and then."""
+    plant, controller = setup.plant, setup.controller
+    dt = plant.config.control_dt
+    steps = int(round(duration / dt))
+    log = SimLog()
+    measurement = plant.measure()
+    previous = Command(joint_position=plant.actuated_positions())
+    violations = 0
+    fall_time = None
+    wall_start = time.perf_counter()
+    for k in range(steps):
+        t0 = time.perf_counter()
+        command = controller(measurement)
+        tick_us = (time.perf_counter() - t0) * 1e6
+        violations += command_violations(command, setup)
+        command = _sanitize(command, previous)
+        previous = command
+        measurement = plant.step(command)
+        internals = getattr(controller, "log", {}) or {}
+        com, _ = plant.center_of_mass()
+        rpy = plant.true_rpy()
+        other = plant.other_body_on_ground()
+        log.append(
+            t=measurement.t, q=measurement.q, v=measurement.v, com=com,
+            foot_pos=plant.foot_positions(),
+            foot_force=[measurement.foot_forces["left"], measurement.foot_forces["right"]],
+            other_contact=float(other),
+            thrust=measurement.thrust, thrust_cmd=command.thrust,
+            joint_cmd=command.joint_position if plant.config.drive_mode == "position" else command.joint_torque,
+            joint_q=plant.actuated_positions(), joint_torque=plant.joint_torques(), joint_vel=plant.joint_velocities(),
+            imu_rpy=measurement.imu_rpy, imu_true_rpy=rpy,
+            pitch_f=internals.get("pitch", np.nan), roll_f=internals.get("roll", np.nan),
+            capture=[internals.get("capture_x", np.nan), internals.get("capture_y", np.nan)],
+            tick_us=tick_us,
+        )
+        if fall_time is None and fallen(measurement.q[:3], rpy, other, setup.nominal_height, plant.config.terrain.height):
+            fall_time = measurement.t
+        if fall_time is not None and measurement.t > fall_time + STOP_AFTER_FALL_S:
+            break
+        if progress is not None and k % 100 == 0:
+            progress(k / steps)
+    wall = time.perf_counter() - wall_start
+    if progress is not None:
+        progress(1.0)
+    metrics = compute_metrics(log, setup, params, scenario, seed, wall, violations,
+                              qp_failures=getattr(controller, "qp_failures", None),
+                              mpc_failures=getattr(controller, "mpc_failures", None))
+    return RunResult(metrics=metrics, log=log, setup=setup)
