@@ -1,25 +1,32 @@
-"""The ``harpy-wbc`` command line.
+"""The ``harpy-wbc`` command line (``../shared/DESIGN.md`` section 3).
 
-``harpy-wbc info [--json FILE|-]`` prints the robot's figures. Bad input exits 2 with a message
-naming it, never a traceback.
+* ``harpy-wbc info [--json FILE|-]``: the robot's figures.
+* ``harpy-wbc list [-v]``: the scenarios, one a line; ``-v`` adds each one's keys with defaults and ranges.
+* ``harpy-wbc run NAME [--set KEY=VALUE ...] [--duration S] [--seed N] [--json FILE|-] [--html FILE]
+  [--plots DIR] [--quiet]``: run a scenario in closed loop; ``--json -`` prints the metrics JSON as the
+  last line of stdout.
+
+Bad input (unknown scenario or key, unparsable or out-of-range value, malformed URDF) exits 2 with a
+message naming it, never a traceback.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import io
 import json
 import sys
 
-from harpy_wbc.errors import HarpyError
+from harpy_wbc.errors import HarpyError, ParameterError
 
 
 def _write_json(obj: dict, target: str) -> None:
-    text = json.dumps(obj, indent=None if target == "-" else 2)
     if target == "-":
-        print(text)
+        print(json.dumps(obj))
     else:
         with open(target, "w") as fh:
-            fh.write(text + "\n")
+            fh.write(json.dumps(obj, indent=2) + "\n")
 
 
 def _cmd_info(args) -> int:
@@ -50,6 +57,83 @@ def _cmd_info(args) -> int:
     return 0
 
 
+def _cmd_list(args) -> int:
+    from harpy_wbc.scenarios import SCENARIOS
+
+    width = max(len(name) for name in SCENARIOS)
+    for name, scenario in SCENARIOS.items():
+        print(f"{name:<{width}}  {scenario.summary}")
+        if args.verbose:
+            print(f"{'':<{width}}  duration {scenario.duration} s; success: {scenario.success_doc}")
+            for key in scenario.keys:
+                print(f"{'':<{width}}    --set {key.describe()}")
+    return 0
+
+
+def _parse_sets(items: list[str]) -> dict[str, str]:
+    out = {}
+    for item in items:
+        if "=" not in item:
+            raise ParameterError(f"--set takes KEY=VALUE, got {item!r}")
+        key, value = item.split("=", 1)
+        out[key.strip()] = value.strip()
+    return out
+
+
+def _cmd_run(args) -> int:
+    from harpy_wbc import scenarios
+
+    scenario = scenarios.get_scenario(args.name)
+    overrides = _parse_sets(args.set or [])
+    scenario.resolve(overrides)  # fail fast on bad keys, before any set-up
+    if args.duration is not None and not 0.0 < args.duration <= 600.0:
+        raise ParameterError(f"--duration must be in (0, 600] s, got {args.duration}")
+    show_bar = not args.quiet and sys.stderr.isatty()
+    bar = None
+    progress = None
+    if show_bar:
+        from tqdm import tqdm
+
+        bar = tqdm(total=100, desc=args.name, unit="%", leave=False, file=sys.stderr)
+
+        def progress(fraction):
+            bar.n = int(round(100 * fraction))
+            bar.refresh()
+
+    try:
+        result = scenarios.run(args.name, overrides, args.duration, args.seed, progress)
+    finally:
+        if bar is not None:
+            bar.close()
+    m = result.metrics
+    written = []
+    if args.plots:
+        from harpy_wbc.viz.plots import write_plots
+
+        written += [str(p) for p in write_plots(result, args.plots)]
+    if args.html:
+        from harpy_wbc.viz.replay import write_replay
+
+        with contextlib.redirect_stdout(io.StringIO()):  # meshcat's server announces its URL on stdout
+            written.append(str(write_replay(result, args.html)))
+    if args.json and args.json != "-":
+        _write_json(m, args.json)
+        written.append(args.json)
+    if not args.quiet and args.json != "-":
+        print(f"{m['scenario']}: {'SUCCESS' if m['success'] else 'FAILURE'}  (fell: {m['fell']})")
+        print(f"  simulated {m['sim_time_s']} s in {m['wall_time_s']} s, realtime factor {m['realtime_factor']}")
+        print(f"  distance {m['distance_m']} m, mean speed {m['mean_speed_mps']} m/s, "
+              f"max roll {m['max_roll_deg']} deg, max pitch {m['max_pitch_deg']} deg")
+        print(f"  thrust mean {m['thrust_mean_n']} N, max {m['thrust_max_n']} N, energy {m['thrust_energy_j']} J")
+        print(f"  max friction ratio {m['max_friction_ratio']}, max foot slip {m['max_foot_slip_m']} m, "
+              f"limit violations {m['limit_violations']}")
+        for path in written:
+            print(f"  wrote {path}")
+    if args.json == "-":
+        _write_json(m, "-")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="harpy-wbc", description="Whole-body control for Harpy, a thruster-assisted biped.")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -57,6 +141,19 @@ def build_parser() -> argparse.ArgumentParser:
     info.add_argument("--json", metavar="FILE", help="also write the figures as JSON ('-' prints only JSON)")
     info.add_argument("--urdf", metavar="FILE", help="a URDF other than robots/harpy_urdf/harpy.urdf")
     info.set_defaults(func=_cmd_info)
+    lst = sub.add_parser("list", help="list the scenarios")
+    lst.add_argument("-v", "--verbose", action="store_true", help="also each scenario's keys, defaults and ranges")
+    lst.set_defaults(func=_cmd_list)
+    run = sub.add_parser("run", help="run a scenario in closed loop in MuJoCo")
+    run.add_argument("name", help="scenario name (see 'harpy-wbc list')")
+    run.add_argument("--set", action="append", metavar="KEY=VALUE", help="set a scenario key (repeatable)")
+    run.add_argument("--duration", type=float, metavar="S", help="simulated time (s); default: the scenario's")
+    run.add_argument("--seed", type=int, default=0, help="seed of the sensor noise")
+    run.add_argument("--json", metavar="FILE", help="write the metrics JSON ('-': print it as the last line)")
+    run.add_argument("--html", metavar="FILE", help="write a self-contained meshcat replay")
+    run.add_argument("--plots", metavar="DIR", help="write the run's figures as PNG into DIR")
+    run.add_argument("--quiet", action="store_true", help="no progress bar, no summary")
+    run.set_defaults(func=_cmd_run)
     return parser
 
 
@@ -65,10 +162,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return args.func(args)
-    except HarpyError as exc:
-        print(f"harpy-wbc: error: {exc}", file=sys.stderr)
-        return 2
-    except OSError as exc:
+    except (HarpyError, OSError) as exc:
         print(f"harpy-wbc: error: {exc}", file=sys.stderr)
         return 2
 

@@ -31,7 +31,6 @@ _COMMON = (
     Key("roll_kp", 150.0, "roll PID proportional gain on the differential thrust (N/rad)", 0.0, 2000.0),
     Key("roll_kd", 30.0, "roll PID derivative gain (N s/rad)", 0.0, 500.0),
     Key("imu_noise", True, "IMU noise and spikes as the thesis saw them"),
-    Key("drive", "position", "joint drive mode (the thesis: position servos)", choices=("position",)),
     Key("capture_gain", 1.0, "scale of the capture offset (1 = the LIP's capture point)", 0.0, 3.0),
 )
 
