@@ -1,5 +1,5 @@
 # Two commands do all the set-up on a fresh machine (each creates .venv when it is missing):
-#   make demo   runs the main job
+#   make demo   runs the main job (drop-walk in MuJoCo: metrics, replay, plots in out/drop-walk)
 #   make test   runs the tests
 PYTHON ?= python3
 VENV := .venv
@@ -15,6 +15,7 @@ $(BIN)/.installed: pyproject.toml
 
 demo: $(BIN)/.installed
 	$(BIN)/harpy-wbc info
+	$(BIN)/harpy-wbc run drop-walk --json out/drop-walk/metrics.json --html out/drop-walk/replay.html --plots out/drop-walk
 
 test: $(BIN)/.installed
 	$(BIN)/python -m pytest

@@ -1,0 +1,138 @@
+"""Scenarios in closed loop, shortened, judged from the simulator's own state and contact forces."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from harpy_wbc import ParameterError, scenarios
+from harpy_wbc.scenarios.runner import command_violations, run_setup
+from harpy_wbc.types import Command
+
+COMMON_KEYS = {
+    "scenario", "params", "seed", "sim_time_s", "wall_time_s", "realtime_factor", "fell", "success", "distance_m",
+    "mean_speed_mps", "max_roll_deg", "max_pitch_deg", "thrust_mean_n", "thrust_max_n", "thrust_energy_j",
+    "cost_of_transport", "max_friction_ratio", "max_foot_slip_m", "limit_violations", "qp_failures",
+    "mpc_failures", "controller_tick_us", "mpc_solve_us",
+}
+
+
+@pytest.fixture(scope="module")
+def drop_walk():
+    return scenarios.run("drop-walk", duration=2.5)
+
+
+def test_drop_walk_walks_without_falling(drop_walk):
+    m, log = drop_walk.metrics, drop_walk.log
+    assert COMMON_KEYS <= set(m)
+    assert m["success"] and not m["fell"]
+    assert m["limit_violations"] == 0
+    assert m["distance_m"] > 0.15  # walked forward, measured from the simulated base
+    base_height = log.q[:, 2]
+    assert base_height[-1] > 0.4  # still standing
+    assert np.all(log.thrust >= 0) and np.all(log.thrust <= 53.0)
+    # both feet took turns carrying the robot, by MuJoCo's contact forces
+    normal = log.foot_force[log.t > 1.0, :, 2]
+    assert (normal[:, 0] > 5).any() and (normal[:, 1] > 5).any()
+    assert ((normal[:, 0] < 1) & (normal[:, 1] > 5)).any()  # single support on the right
+
+
+def test_trot_capture_moves_the_footholds_after_a_push():
+    result = scenarios.run("trot-capture", {"push_ns": 1.5, "push_time": 1.5}, duration=3.5)
+    m, log = result.metrics, result.log
+    assert m["recovered"] and m["success"] and m["limit_violations"] == 0
+    after = log.t > 1.5
+    assert np.abs(log.capture[after, 1]).max() > 0.03  # the capture point asked for a lateral step
+    # and the feet did land further to the left after the push (world frame, from the simulator)
+    left_y = log.foot_pos[:, 0, 1] - log.q[:, 1]
+    before = (log.t > 0.5) & (log.t < 1.5)
+    assert left_y[after].max() > left_y[before].max() + 0.02
+
+
+def test_success_is_judged_from_the_simulator():
+    """The thesis's IMU law does not recover a 3 N s push: the run says so, from the simulated state."""
+    result = scenarios.run("trot-capture", {"capture_source": "imu", "push_ns": 3.0, "push_time": 1.0,
+                                            "push_direction_deg": -90.0}, duration=3.0)
+    m = result.metrics
+    assert not m["success"] and not m["recovered"]
+    assert m["end_speed_mps"] >= 0.3 or m["fell"] or m["end_max_roll_deg"] >= 10.0
+
+
+def test_gantry_off_falls_and_the_fall_is_detected():
+    result = scenarios.run("drop-walk", {"gantry": False}, duration=3.0)
+    m = result.metrics
+    assert m["fell"] and not m["success"]
+    assert m["fall_time_s"] is not None and m["sim_time_s"] < 3.0 + 1e-9
+
+
+class _BadController:
+    """Asks for a joint beyond its range, negative thrust and NaN."""
+
+    def __init__(self, q):
+        self.q = q
+
+    def __call__(self, m):
+        q = self.q.copy()
+        q[2] = 10.0
+        q[4] = np.nan
+        return Command(joint_position=q, thrust=np.array([-5.0, np.nan]))
+
+
+def test_out_of_limit_and_nan_commands_are_counted_and_never_sent():
+    scenario = scenarios.get_scenario("drop-walk")
+    params = scenario.resolve({})
+    setup = scenario.build(params, 0)
+    q0 = setup.plant.actuated_positions()
+    setup.controller = _BadController(q0)
+    assert command_violations(setup.controller(None), setup) == 4
+    result = run_setup(setup, "drop-walk", params, 0.1, 0)
+    assert result.metrics["limit_violations"] == 4 * 50
+    assert np.all(np.isfinite(result.log.joint_cmd)) and np.all(np.isfinite(result.log.thrust))
+
+
+def test_bad_scenario_inputs_are_named():
+    with pytest.raises(ParameterError, match="unknown scenario 'fly'"):
+        scenarios.run("fly")
+    with pytest.raises(ParameterError, match="has no key 'speed'"):
+        scenarios.run("drop-walk", {"speed": "1"})
+    with pytest.raises(ParameterError, match=r"push_ns=-1.0 is out of range"):
+        scenarios.run("trot-capture", {"push_ns": "-1"})
+    with pytest.raises(ParameterError, match="duration"):
+        scenarios.run("drop-walk", duration=0.0)
+
+
+def _cli(*args):
+    return subprocess.run([sys.executable, "-m", "harpy_wbc.cli", *args], capture_output=True, text=True, timeout=300)
+
+
+def test_cli_run_prints_metrics_json_last(tmp_path):
+    out = _cli("run", "trot-capture", "--duration", "0.6", "--set", "push_ns=0", "--json", "-",
+               "--plots", str(tmp_path / "plots"), "--html", str(tmp_path / "replay.html"))
+    assert out.returncode == 0, out.stderr
+    metrics = json.loads(out.stdout.strip().splitlines()[-1])
+    assert COMMON_KEYS <= set(metrics) and metrics["scenario"] == "trot-capture"
+    assert metrics["params"]["push_ns"] == 0.0
+    assert len(list((tmp_path / "plots").glob("*.png"))) == 6
+    html = (tmp_path / "replay.html").read_text()
+    assert "<html" in html.lower() and len(html) > 100_000  # meshcat's viewer and the animation, offline
+
+
+@pytest.mark.parametrize("args, message", [
+    (("run", "fly"), "unknown scenario"),
+    (("run", "drop-walk", "--set", "speed=1"), "has no key 'speed'"),
+    (("run", "drop-walk", "--set", "step_length=long"), "must be a number"),
+    (("run", "drop-walk", "--set", "step_length=1"), "out of range"),
+    (("run", "drop-walk", "--set", "gantry"), "KEY=VALUE"),
+])
+def test_cli_run_errors_exit_2_without_traceback(args, message):
+    out = _cli(*args)
+    assert out.returncode == 2
+    assert message in out.stderr and "Traceback" not in out.stderr
+
+
+def test_cli_list():
+    out = _cli("list", "-v")
+    assert out.returncode == 0
+    assert "drop-walk" in out.stdout and "trot-capture" in out.stdout and "push_ns=0.5" in out.stdout
