@@ -126,6 +126,10 @@ def load_harpy(urdf_path: str | Path | None = None, parameters: HarpyParameters 
         if not model.existFrame(name):
             raise ModelError(f"URDF {path} has no frame {name!r}")
         harpy.frame_ids[name] = model.getFrameId(name)
+    # the drives' reflected rotor inertia, as the plant has it (crba adds model.armature to M's diagonal)
+    armature = params.drive.rotor_inertia * params.drive.gear_ratio**2
+    for name in ACTUATED_JOINTS:
+        model.armature[harpy.v_index[name]] = armature
     harpy.q_neutral = neutral_configuration(harpy)
     return harpy
 

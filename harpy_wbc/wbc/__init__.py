@@ -1,0 +1,1 @@
+"""The whole-body QP: Pinocchio dynamics allocate ground reaction forces and thruster forces."""

@@ -1,0 +1,101 @@
+"""The whole-body controller: Measurement -> whole-body QP -> joint torques and thrust commands.
+
+Each tick: update the Pinocchio state from the measured ``(q, v)``, take the references (from a
+reference source such as :class:`StandingReference`, optionally through the ERG governor), build the
+QP, solve it. A failed solve never raises and never sends NaN: it is counted in ``qp_failures``, the solver's
+diagnosis (the constraint set that could not be met) is kept in ``last_diagnosis``, and the QP is
+solved again with the joint-range acceleration bounds relaxed (torque, thrust and friction limits
+still hold). If that fails too, the controller repeats its last good command, clipped to the limits
+(zero torque and the present thrust if it never had one).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from harpy_wbc.model.robot import HarpyModel
+from harpy_wbc.types import Command, Measurement
+from harpy_wbc.wbc.problem import References, WbcBuilder, WbcConfig
+from harpy_wbc.wbc.solve import WbcSolver, relaxed
+from harpy_wbc.wbc.state import RobotState
+
+
+@dataclass
+class StandingReference:
+    """Stand still: CoM at ``com`` (m, world), base level with heading ``yaw`` (rad), posture ``posture``."""
+
+    com: np.ndarray
+    posture: np.ndarray
+    yaw: float = 0.0
+
+    def __call__(self, t: float, state: RobotState) -> References:
+        c, s = math.cos(self.yaw), math.sin(self.yaw)
+        rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        return References(com=self.com.copy(), base_rotation=rot, posture=self.posture)
+
+
+class WbcController:
+    """Torque-control whole-body controller.
+
+    Args:
+        robot: the model.
+        reference: callable ``(t, state) -> References`` (contacts, CoM, torso, swing feet, posture).
+        config: the QP's weights, gains and margins.
+        solver: QP backend (``"proxsuite"`` or a qpsolvers name).
+        governor: optional ERG that filters the references (``governor(t, state, refs) -> refs``).
+    """
+
+    def __init__(self, robot: HarpyModel, reference, config: WbcConfig | None = None, solver: str = "proxsuite",
+                 governor=None):
+        self.robot = robot
+        self.config = config or WbcConfig()
+        self.reference = reference
+        self.governor = governor
+        self.state = RobotState(robot)
+        self.builder = WbcBuilder(robot, self.config)
+        p = robot.params
+        self.solver = WbcSolver(solver, max_thrust=p.thruster.max_thrust, gimbal_range=self.builder.gimbal)
+        self.tau_max = p.drive.peak_torque
+        self.max_thrust = p.thruster.max_thrust
+        self.qp_failures = 0
+        self.last_diagnosis: str | None = None
+        self.last_solution = None
+        self._last_command: Command | None = None
+        self._gimbal = np.zeros(2)
+        self.log: dict = {}
+
+    def __call__(self, m: Measurement) -> Command:
+        state = self.state.update(m.q, m.v)
+        refs = self.reference(m.t, state)
+        if self.governor is not None:
+            refs = self.governor(m.t, state, refs)
+        magnitude = np.asarray(m.thrust, dtype=float)
+        refs.thrust_prev = np.column_stack([magnitude * np.sin(self._gimbal), magnitude * np.cos(self._gimbal)])
+        problem = self.builder.build(state, refs)
+        solution = self.solver.solve(problem)
+        if not solution.ok:
+            self.qp_failures += 1
+            self.last_diagnosis = solution.diagnosis
+            # the joint-range bounds are the one set a safe command may give up for a tick: the robot's
+            # torque, thrust and friction limits still hold in the relaxed solve
+            retry = self.solver.solve(relaxed(problem, "joint_limits"))
+            if retry.ok:
+                solution = retry
+        self.last_solution = solution
+        if solution.ok:
+            command = Command(joint_torque=np.clip(solution.torque, -self.tau_max, self.tau_max),
+                              thrust=np.clip(solution.thrust_command, 0.0, self.max_thrust),
+                              gimbal=solution.gimbal.copy())
+            self._last_command = command
+        else:
+            last = self._last_command
+            command = Command(joint_torque=np.zeros(6) if last is None else np.clip(last.joint_torque, -self.tau_max, self.tau_max),
+                              thrust=np.clip(magnitude, 0.0, self.max_thrust) if last is None else last.thrust.copy(),
+                              gimbal=self._gimbal.copy())
+        self._gimbal = command.gimbal.copy()
+        self.log = {"qp_ok": solution.ok, "planned_forces": solution.forces,
+                    "com_ref": refs.com, "thrust_cmd": command.thrust}
+        return command

@@ -1,0 +1,403 @@
+r"""The whole-body QP, written out and built (the solve is in :mod:`harpy_wbc.wbc.solve`).
+
+**Decision vector** :math:`x = [\dot v\ (14),\ f_L\ (3),\ f_R\ (3),\ t_L\ (2),\ t_R\ (2),\ \lambda\ (2)]`:
+joint-space accelerations (Pinocchio layout), the ground reaction force on each foot at its contact
+point (world frame, N), each thruster's force in its own frame's x-z plane :math:`t = (t_x, t_z)` (N;
+:math:`t_z` along the fan axis, :math:`t_x` from the pitch gimbal), and the force of each ankle
+spring's preload stop (N). The joint torques are an exact affine function of :math:`x` (below) and are
+eliminated from the variables; their limits are rows of the inequality constraints.
+
+**Dynamics.** :math:`M \dot v + h = S^T \tau + \sum_i J_{c,i}^T f_i + \sum_j J_{t,j}^T R_{t,j} [t_{x,j}, 0, t_{z,j}]
++ \tau_p + E \lambda` with the passive forces :math:`\tau_p` (ankle springs :math:`-(F_0 + k s) - c \dot s`,
+drive damping :math:`-b \dot q`). The 6 floating-base rows and the 2 spring rows are equalities; the 6
+actuated rows give :math:`\tau(x)`.
+
+**Constraints.** Friction pyramid inscribed in the cone with a margin,
+:math:`|f_{t1}|, |f_{t2}| \le \mu (1 - m) / \sqrt 2\, f_n`, in the contact frame; normal force between
+:math:`\alpha f_{min}` and :math:`\alpha f_{max}` where :math:`\alpha \in [0, 1]` ramps a contact in and out
+(a foot off the ground has :math:`f = 0`); :math:`|\tau(x)| \le \tau_{max}`; thrust inside the gimbal cone
+:math:`|t_x| \le \tan\gamma\, t_z`, its magnitude below the fan's reachable maximum (chords of the circle,
+an inner approximation) and, along the previous thrust direction, above its reachable minimum (the
+first-order spin-up lag bounds how fast thrust changes); actuated joint accelerations that keep each
+joint in range over a short horizon and below its speed limit; a spring on its stop
+(:math:`s < 1` mm) has :math:`\lambda \ge 0`, :math:`\ddot s \ge 0`, otherwise :math:`\lambda = 0`.
+
+**Tasks** (weighted least squares :math:`w \|A x - b\|^2`, each named): ``contact_<side>``: a foot
+in contact keeps its contact point still, :math:`J_c \dot v + \dot J_c v = -k_v J_c v`, with a weight
+(1e4) that dominates every other task. It is a task, not a hard equality, because right after a push
+the feet may already slide, and a hard zero acceleration together with the friction cone is then
+infeasible; ``com`` (CoM acceleration from a
+PD on the reference), ``torso`` (base angular acceleration from a PD on orientation), ``swing_<side>``
+(foot acceleration from the Bezier reference), ``posture``, ``angular_momentum`` (damp the centroidal
+angular momentum), ``thrust_effort``, ``thrust_smoothness``, ``force_regularization``, and a small
+``acceleration_regularization``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import pinocchio as pin
+
+from harpy_wbc.errors import ParameterError
+from harpy_wbc.kinematics.leg import SIDES
+from harpy_wbc.model.robot import ACTUATED_JOINTS, SPRING_JOINTS, HarpyModel
+from harpy_wbc.wbc.state import RobotState
+
+SPRING_STOP_TOLERANCE = 1e-3  # m
+
+
+@dataclass(frozen=True)
+class Layout:
+    """Slices of the decision vector."""
+
+    nv: int = 14
+
+    @property
+    def dv(self) -> slice:
+        return slice(0, self.nv)
+
+    def force(self, i: int) -> slice:
+        return slice(self.nv + 3 * i, self.nv + 3 * i + 3)
+
+    def thrust(self, j: int) -> slice:
+        return slice(self.nv + 6 + 2 * j, self.nv + 8 + 2 * j)
+
+    def stop(self, k: int) -> int:
+        return self.nv + 10 + k
+
+    @property
+    def size(self) -> int:
+        return self.nv + 12
+
+
+@dataclass
+class WbcConfig:
+    """Weights, gains and margins of the whole-body QP (SI units).
+
+    Gains are (stiffness 1/s^2, damping 1/s); weights are dimensionless factors on squared residuals
+    (accelerations in m/s^2 or rad/s^2, forces in N).
+    """
+
+    dt: float = 0.002
+    weights: dict = field(default_factory=lambda: {
+        "contact": 1e4, "com": 100.0, "torso": 30.0, "swing": 100.0, "posture": 0.3, "angular_momentum": 0.3,
+        "thrust_effort": 5e-2, "thrust_smoothness": 1e-2, "force_regularization": 1e-4,
+        "acceleration_regularization": 1e-6})
+    com_kp: float = 60.0
+    com_kd: float = 15.0
+    torso_kp: float = 150.0
+    torso_kd: float = 25.0
+    swing_kp: float = 400.0
+    swing_kd: float = 40.0
+    posture_kp: float = 50.0
+    posture_kd: float = 10.0
+    angular_momentum_kd: float = 5.0
+    contact_kv: float = 10.0
+    friction_margin: float = 0.1
+    min_normal_force: float = 2.0
+    max_normal_force: float = 200.0
+    torque_margin: float = 0.0
+    joint_limit_horizon: float = 0.02
+    use_gimbal: bool = True
+
+    def __post_init__(self):
+        if not 0.0 <= self.friction_margin < 1.0:
+            raise ParameterError(f"friction_margin must be in [0, 1), got {self.friction_margin!r}")
+        if not 0.0 <= self.torque_margin < 1.0:
+            raise ParameterError(f"torque_margin must be in [0, 1), got {self.torque_margin!r}")
+        for name, w in self.weights.items():
+            if not (isinstance(w, (int, float)) and w >= 0 and math.isfinite(w)):
+                raise ParameterError(f"task weight {name!r} must be >= 0, got {w!r}")
+
+
+@dataclass
+class References:
+    """What the QP tracks this tick (world frame, SI units).
+
+    Attributes:
+        com, com_velocity, com_acceleration: CoM reference (m, m/s, m/s^2).
+        base_rotation: wanted base orientation (3 x 3); base_angular_velocity in the base frame (rad/s).
+        swing: per swinging side, (position, velocity, acceleration) of its foot frame.
+        posture: wanted configuration (joint entries used).
+        contact: per side, contact weight alpha in [0, 1] (0 = swing foot, 1 = full contact).
+        contact_rotation: per side, rotation of the contact frame (z = ground normal); identity on flat ground.
+        thrust_prev: per thruster, the (t_x, t_z) thrust acting now (N).
+    """
+
+    com: np.ndarray
+    com_velocity: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    com_acceleration: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    base_rotation: np.ndarray = field(default_factory=lambda: np.eye(3))
+    base_angular_velocity: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    swing: dict = field(default_factory=dict)
+    posture: np.ndarray | None = None
+    contact: dict = field(default_factory=lambda: {"left": 1.0, "right": 1.0})
+    contact_rotation: dict = field(default_factory=lambda: {"left": np.eye(3), "right": np.eye(3)})
+    thrust_prev: np.ndarray = field(default_factory=lambda: np.zeros((2, 2)))
+
+
+@dataclass
+class WbcProblem:
+    """``min 1/2 x'Hx + g'x  s.t.  A x = b,  l <= C x <= u,  lb <= x <= ub``, with named row blocks.
+
+    ``eq_rows`` and ``in_rows`` map a constraint set's name to its row slice; ``tasks`` maps a task's
+    name to its ``(rows of task_rows or None, weight)``; ``task_rows`` is ``(K, k)``, the acceleration
+    tasks stacked and scaled by the square root of their weights (cost ``|K dv - k|^2``); ``torque_map`` is ``(T, t0)`` with ``tau = T x + t0``; ``thrust_map``
+    turns the thrust variables into commands.
+    """
+
+    H: np.ndarray
+    g: np.ndarray
+    A: np.ndarray
+    b: np.ndarray
+    C: np.ndarray
+    l: np.ndarray
+    u: np.ndarray
+    lb: np.ndarray
+    ub: np.ndarray
+    eq_rows: dict
+    in_rows: dict
+    tasks: dict
+    task_rows: tuple
+    torque_map: tuple
+    layout: Layout
+    thrust_lag: tuple  # (beta, previous magnitudes): the magnitude acting next is beta T_prev + (1 - beta) T_cmd
+
+
+_EYE = np.eye(3)
+_UP = np.array([0.0, 1.0])
+
+
+class WbcBuilder:
+    """Builds the whole-body QP of one tick from a :class:`RobotState` and :class:`References`.
+
+    Arrays are allocated once and written into each tick.
+    """
+
+    def __init__(self, robot: HarpyModel, config: WbcConfig | None = None):
+        self.robot = robot
+        self.config = config or WbcConfig()
+        p = robot.params
+        nv = robot.model.nv
+        self.layout = Layout(nv)
+        self.n = self.layout.size
+        self.act_v = np.array([robot.v_index[n] for n in ACTUATED_JOINTS])
+        self.act_q = np.array([robot.q_index[n] for n in ACTUATED_JOINTS])
+        self.spring_v = np.array([robot.v_index[n] for n in SPRING_JOINTS])
+        self.spring_q = np.array([robot.q_index[n] for n in SPRING_JOINTS])
+        self.unact_v = np.concatenate([np.arange(6), self.spring_v])
+        self.tau_max = p.drive.peak_torque * (1.0 - self.config.torque_margin)
+        self.q_lower = robot.model.lowerPositionLimit[self.act_q]
+        self.q_upper = robot.model.upperPositionLimit[self.act_q]
+        self.v_max = robot.model.velocityLimit[self.act_v]
+        self.damping = p.drive.joint_damping
+        spring = p.ankle_spring
+        self.spring = (spring.stiffness, spring.damping, spring.preload)
+        th = p.thruster
+        self.t_max = th.max_thrust
+        self.gimbal = th.gimbal_range if self.config.use_gimbal else 0.0
+        tau = th.time_constant
+        dt = self.config.dt
+        self.beta = (tau / dt) * (1.0 - math.exp(-dt / tau)) if tau > 0 else 0.0  # mean lag factor over a tick
+        self.mu_eff = p.contact.friction * (1.0 - self.config.friction_margin) / math.sqrt(2.0)
+        self.mass = robot.mass
+        # thrust magnitude chords: angles -gamma .. gamma in 4 segments (1 segment without gimbal)
+        n_seg = 4 if self.gimbal > 0 else 1
+        angles = np.linspace(-self.gimbal, self.gimbal, n_seg + 1)
+        self.chords = [((angles[k] + angles[k + 1]) / 2, (angles[k + 1] - angles[k]) / 2) for k in range(n_seg)]
+        self._chord_cos = np.array([math.cos(half) for _, half in self.chords])
+        # fixed sizes, allocated once
+        self.n_eq = 8
+        self.n_in = 6 + 2 * 5 + 2 * (2 + len(self.chords) + 1) + 2
+        L = self.layout
+        self.D = np.zeros((nv, self.n))
+        for k, vi in enumerate(self.spring_v):
+            self.D[vi, L.stop(k)] = -1.0
+        self.C = np.zeros((self.n_in, self.n))
+        self.l = np.zeros(self.n_in)
+        self.u = np.zeros(self.n_in)
+        self.lb = np.full(self.n, -np.inf)
+        self.ub = np.full(self.n, np.inf)
+        self.K = np.zeros((40, nv))
+        self.k = np.zeros(40)
+        self._select_base_angular = np.zeros((3, nv))
+        self._select_base_angular[:, 3:6] = np.eye(3)
+        self._select_actuated = np.zeros((6, nv))
+        self._select_actuated[np.arange(6), self.act_v] = 1.0
+        self.H_const = None
+        # constant inequality rows: thrust cone and chords, spring stops
+        row = 6 + 2 * 5
+        tan_g = math.tan(self.gimbal)
+        for j in range(2):
+            ts = L.thrust(j)
+            self.C[row, ts] = [1.0, -tan_g]  # t_x - tan(g) t_z <= 0
+            self.C[row + 1, ts] = [-1.0, -tan_g]
+            self.l[row:row + 2] = -np.inf
+            self.u[row:row + 2] = 0.0
+            for c, (mid, _) in enumerate(self.chords):
+                self.C[row + 2 + c, ts] = [math.sin(mid), math.cos(mid)]
+                self.l[row + 2 + c] = -np.inf
+            self.u[row + 2 + len(self.chords)] = np.inf
+            row += 3 + len(self.chords)
+        for k, vi in enumerate(self.spring_v):
+            self.C[row + k, vi] = 1.0
+            self.u[row + k] = np.inf
+
+    # --------------------------------------------------------------------------------------------
+    def _constant_cost(self) -> None:
+        """The cost terms that do not change between ticks (diagonal regularisations)."""
+        w, L, n = self.config.weights, self.layout, self.n
+        H = np.zeros((n, n))
+        idx = np.arange(n)
+        H[idx, idx] = w["acceleration_regularization"]
+        for i in range(2):
+            fs = L.force(i)
+            H[idx[fs], idx[fs]] += w["force_regularization"]
+        for j in range(2):
+            ts = L.thrust(j)
+            H[idx[ts], idx[ts]] += w["thrust_effort"] + w["thrust_smoothness"]
+        self.H_const = H
+
+    def build(self, s: RobotState, refs: References) -> WbcProblem:
+        """The QP of one tick (see the module docstring for the formulation)."""
+        cfg, L, n, nv = self.config, self.layout, self.n, self.layout.nv
+        w = cfg.weights
+        if self.H_const is None:
+            self._constant_cost()
+        C, lo, up, lb, ub = self.C, self.l, self.u, self.lb, self.ub
+        lb[:] = -np.inf
+        ub[:] = np.inf
+
+        # ---- dynamics: M dv - Jc^T f - B t - E lambda = tau_p - h (+ S^T tau on the actuated rows)
+        D = self.D
+        D[:, :nv] = s.M
+        feet = [s.foot["left_foot"], s.foot["right_foot"]]
+        for i, foot in enumerate(feet):
+            D[:, L.force(i)] = -foot["Jc"].T
+        for j, side in enumerate(SIDES):
+            th = s.thruster[f"{side}_thruster"]
+            D[:, L.thrust(j)] = -(th["J"].T @ th["R"][:, ::2])
+        k_s, c_s, f0 = self.spring
+        rhs = -s.h
+        rhs[self.spring_v] -= f0 + k_s * s.q[self.spring_q] + c_s * s.v[self.spring_v]
+        rhs[self.act_v] -= self.damping * s.v[self.act_v]
+        A = D[self.unact_v]
+        b = rhs[self.unact_v]
+        T = D[self.act_v]  # tau = T x + t0
+        t0 = -rhs[self.act_v]
+        eq_rows = {"dynamics": slice(0, 8)}
+
+        # ---- inequalities: torques, friction, thrust, spring stops
+        C[0:6] = T
+        lo[0:6] = -self.tau_max - t0
+        up[0:6] = self.tau_max - t0
+        in_rows = {"torque_limits": slice(0, 6)}
+        row = 6
+        active = []
+        for i, side in enumerate(SIDES):
+            alpha = min(max(float(refs.contact.get(side, 0.0)), 0.0), 1.0)
+            fs = L.force(i)
+            if alpha > 0.0:
+                active.append(i)
+                Rt = refs.contact_rotation.get(side, _EYE).T
+                t1, t2, nrm = Rt[0], Rt[1], Rt[2]
+                mu = self.mu_eff
+                C[row + 0, fs] = t1 - mu * nrm
+                C[row + 1, fs] = -t1 - mu * nrm
+                C[row + 2, fs] = t2 - mu * nrm
+                C[row + 3, fs] = -t2 - mu * nrm
+                C[row + 4, fs] = nrm
+                lo[row:row + 4] = -np.inf
+                up[row:row + 4] = 0.0
+                lo[row + 4] = alpha * cfg.min_normal_force
+                up[row + 4] = alpha * cfg.max_normal_force
+            else:
+                C[row:row + 5, fs] = 0.0
+                lo[row:row + 5] = -np.inf
+                up[row:row + 5] = np.inf
+                lb[fs] = 0.0
+                ub[fs] = 0.0
+            in_rows[f"friction_{side}"] = slice(row, row + 5)
+            row += 5
+        beta = self.beta
+        prev = np.asarray(refs.thrust_prev, dtype=float).reshape(2, 2)
+        mags = np.sqrt((prev * prev).sum(axis=1))
+        n_chords = len(self.chords)
+        for j, side in enumerate(SIDES):
+            ts = L.thrust(j)
+            t_hi = beta * mags[j] + (1.0 - beta) * self.t_max
+            up[row + 2:row + 2 + n_chords] = t_hi * self._chord_cos
+            last = row + 2 + n_chords
+            C[last, ts] = prev[j] / mags[j] if mags[j] > 1e-6 else _UP
+            lo[last] = beta * mags[j]
+            in_rows[f"thrust_{side}"] = slice(row, last + 1)
+            row = last + 1
+            lb[ts.start + 1] = 0.0  # t_z >= 0: fans push one way
+            if self.gimbal == 0.0:
+                lb[ts.start] = ub[ts.start] = 0.0
+        for k in range(2):
+            on_stop = s.q[self.spring_q[k]] < SPRING_STOP_TOLERANCE
+            lo[row + k] = 0.0 if on_stop else -np.inf  # on the stop, the spring can only compress
+            lb[L.stop(k)] = 0.0
+            ub[L.stop(k)] = np.inf if on_stop else 0.0
+        in_rows["spring_stops"] = slice(row, row + 2)
+
+        # ---- joint limits through acceleration bounds
+        h = cfg.joint_limit_horizon
+        q = s.q[self.act_q]
+        v = s.v[self.act_v]
+        a_lo = np.maximum(2.0 * (self.q_lower - q - v * h) / h**2, (-self.v_max - v) / cfg.dt)
+        a_hi = np.minimum(2.0 * (self.q_upper - q - v * h) / h**2, (self.v_max - v) / cfg.dt)
+        lb[self.act_v] = np.minimum(a_lo, a_hi)  # already past a limit: decelerate as hard as allowed
+        ub[self.act_v] = a_hi
+
+        # ---- tasks on the accelerations, stacked: rows K (weighted by sqrt(w)), targets k
+        K, k = self.K, self.k
+        r = 0
+        tasks = {}
+
+        def put(name, weight, rows, target):
+            nonlocal r
+            m = rows.shape[0]
+            sw = math.sqrt(weight)
+            K[r:r + m] = sw * rows
+            k[r:r + m] = sw * target
+            tasks[name] = (slice(r, r + m), weight)
+            r += m
+
+        for i in active:
+            foot = feet[i]
+            put(f"contact_{SIDES[i]}", w["contact"], foot["Jc"],
+                -foot["contact_drift"] - cfg.contact_kv * (foot["Jc"] @ s.v))
+        a_com = refs.com_acceleration + cfg.com_kp * (refs.com - s.com) + cfg.com_kd * (refs.com_velocity - s.com_velocity)
+        put("com", w["com"], s.J_com, a_com - s.com_drift)
+        err = pin.log3(refs.base_rotation.T @ s.base_rotation)  # base frame
+        put("torso", w["torso"], self._select_base_angular,
+            -cfg.torso_kp * err + cfg.torso_kd * (refs.base_angular_velocity - s.v[3:6]))
+        for i, side in enumerate(SIDES):
+            if side in refs.swing:
+                p_ref, v_ref, a_ref = refs.swing[side]
+                foot = feet[i]
+                a_des = a_ref + cfg.swing_kp * (p_ref - foot["position"]) + cfg.swing_kd * (v_ref - foot["J"] @ s.v)
+                put(f"swing_{side}", w["swing"], foot["J"], a_des - foot["drift"])
+        if refs.posture is not None:
+            put("posture", w["posture"], self._select_actuated,
+                cfg.posture_kp * (refs.posture[self.act_q] - q) - cfg.posture_kd * v)
+        put("angular_momentum", w["angular_momentum"], s.A_g[3:6],
+            -cfg.angular_momentum_kd * s.momentum[3:6] - s.momentum_drift[3:6])
+        Kr, kr = K[:r], k[:r]
+        H = self.H_const.copy()
+        H[:nv, :nv] += Kr.T @ Kr
+        g = np.zeros(n)
+        g[:nv] = -(Kr.T @ kr)
+        g[L.thrust(0).start:L.thrust(1).stop] = -w["thrust_smoothness"] * prev.reshape(4)
+        tasks["thrust_effort"] = (None, w["thrust_effort"])
+        tasks["thrust_smoothness"] = (None, w["thrust_smoothness"])
+        tasks["force_regularization"] = (None, w["force_regularization"])
+
+        return WbcProblem(H=H, g=g, A=A, b=b, C=C.copy(), l=lo.copy(), u=up.copy(), lb=lb.copy(), ub=ub.copy(),
+                          eq_rows=eq_rows, in_rows=in_rows, tasks=tasks, task_rows=(Kr.copy(), kr.copy()),
+                          torque_map=(T, t0), layout=L, thrust_lag=(beta, mags))
