@@ -134,6 +134,27 @@ def _cmd_run(args) -> int:
     return 0
 
 
+def _cmd_bench(args) -> int:
+    from harpy_wbc.bench import run_bench
+
+    if args.ticks < 100:
+        raise ParameterError(f"--ticks must be >= 100, got {args.ticks}")
+    report = run_bench(args.ticks, with_tsid=args.with_tsid, progress=not args.json == "-")
+    if args.json:
+        _write_json(report, args.json)
+        if args.json == "-":
+            return 0
+    w, p = report["wbc_tick_us"], report["peer_task_us"]
+    print(f"full Harpy QP tick: median {w['median']} us, p99 {w['p99']} us over {report['ticks']} ticks")
+    print("  breakdown (median us): " + ", ".join(f"{k} {v}" for k, v in report["wbc_breakdown_us"].items()))
+    print(f"peer task set, ours: median {p['median']} us, p99 {p['p99']} us")
+    for name, peer in report["peers"].items():
+        t = peer["tick_us"]
+        print(f"peer task set, {name}: " + (f"median {t['median']} us, p99 {t['p99']} us" if t else peer.get("note", "not run")))
+    print(f"ratio ours / placo (median): {report['peer_ratio_placo']}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="harpy-wbc", description="Whole-body control for Harpy, a thruster-assisted biped.")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -154,6 +175,12 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--plots", metavar="DIR", help="write the run's figures as PNG into DIR")
     run.add_argument("--quiet", action="store_true", help="no progress bar, no summary")
     run.set_defaults(func=_cmd_run)
+    bench = sub.add_parser("bench", help="time the controllers (whole-body QP tick, peers)")
+    bench.add_argument("--json", metavar="FILE", help="write the figures as JSON ('-': print only JSON)")
+    bench.add_argument("--ticks", type=int, default=3000, help="ticks to time (default 3000)")
+    bench.add_argument("--with-tsid", action="store_true",
+                       help="also time TSID, building its own environment in .venv-tsid when missing (minutes)")
+    bench.set_defaults(func=_cmd_bench)
     return parser
 
 

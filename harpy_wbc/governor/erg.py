@@ -95,30 +95,26 @@ class ComGovernor:
         points = [state.foot[f"{side}_foot"]["position"] for side in ("left", "right") if refs.contact.get(side, 0.0) > 0]
         if not points:
             return r.copy()
-        pts = np.array(points)
-        out = r.copy()
+        ys = [float(p[1]) for p in points]
+        x_mid = sum(float(p[0]) for p in points) / len(points)
         if len(points) == 2:
-            lo_y, hi_y = pts[:, 1].min() + self.lateral_margin, pts[:, 1].max() - self.lateral_margin
+            lo_y, hi_y = min(ys) + self.lateral_margin, max(ys) - self.lateral_margin
+            if lo_y > hi_y:
+                lo_y = hi_y = 0.5 * (lo_y + hi_y)
         else:
-            lo_y = hi_y = pts[0, 1]
-        x_mid = pts[:, 0].mean()
-        out[0] = np.clip(out[0], x_mid - self.x_margin, x_mid + self.x_margin)
-        out[1] = np.clip(out[1], min(lo_y, hi_y), max(lo_y, hi_y))
-        out[2] = np.clip(out[2], *self.z_range)
-        return out
+            lo_y = hi_y = ys[0]
+        x, y, z = (float(c) for c in r)
+        return np.array([min(max(x, x_mid - self.x_margin), x_mid + self.x_margin), min(max(y, lo_y), hi_y),
+                         min(max(z, self.z_range[0]), self.z_range[1])])
 
     def safety_margin(self, state: RobotState) -> float:
         """The dynamic safety margin Delta for the present state and applied reference."""
+        e = state.com - self.v
+        de = state.com_velocity
         P = self.P
-        values = []
-        for axis in range(3):
-            x = np.array([state.com[axis] - self.v[axis], state.com_velocity[axis]])
-            energy = float(x @ P @ x)
-            if axis < 2:
-                values.append(self.gamma_horizontal - energy)
-            else:
-                values.append(min(self.gamma_down, self.gamma_up) - energy)
-        return self.kappa * min(values)
+        energy = P[0, 0] * e * e + 2.0 * P[0, 1] * e * de + P[1, 1] * de * de  # per axis x~' P x~
+        return self.kappa * min(self.gamma_horizontal - max(energy[0], energy[1]),
+                                min(self.gamma_down, self.gamma_up) - energy[2])
 
     def __call__(self, t: float, state: RobotState, refs: References) -> References:
         if self.v is None:

@@ -68,7 +68,7 @@ STAND = Scenario(
         Key("gimbal", True, "let the QP tilt the fans (pitch gimbal, +/-0.5 rad)"),
         Key("governor", True, "the ERG governor filters the CoM reference"),
         Key("friction_margin", 0.1, "fraction of the friction cone kept in reserve", 0.0, 0.9),
-        Key("solver", "proxsuite", "QP backend", choices=SOLVERS),
+        Key("solver", "daqp", "QP backend", choices=SOLVERS),
     ),
     build=build_stand,
     duration=4.0,

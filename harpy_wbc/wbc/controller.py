@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from time import perf_counter
 
 import numpy as np
 
@@ -31,10 +32,12 @@ class StandingReference:
     posture: np.ndarray
     yaw: float = 0.0
 
-    def __call__(self, t: float, state: RobotState) -> References:
+    def __post_init__(self):
         c, s = math.cos(self.yaw), math.sin(self.yaw)
-        rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-        return References(com=self.com.copy(), base_rotation=rot, posture=self.posture)
+        self._rotation = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+    def __call__(self, t: float, state: RobotState) -> References:
+        return References(com=self.com.copy(), base_rotation=self._rotation, posture=self.posture)
 
 
 class WbcController:
@@ -44,11 +47,11 @@ class WbcController:
         robot: the model.
         reference: callable ``(t, state) -> References`` (contacts, CoM, torso, swing feet, posture).
         config: the QP's weights, gains and margins.
-        solver: QP backend (``"proxsuite"`` or a qpsolvers name).
+        solver: QP backend: ``"daqp"`` (default, by measurement), ``"proxsuite"``, or a qpsolvers name.
         governor: optional ERG that filters the references (``governor(t, state, refs) -> refs``).
     """
 
-    def __init__(self, robot: HarpyModel, reference, config: WbcConfig | None = None, solver: str = "proxsuite",
+    def __init__(self, robot: HarpyModel, reference, config: WbcConfig | None = None, solver: str = "daqp",
                  governor=None):
         self.robot = robot
         self.config = config or WbcConfig()
@@ -66,16 +69,24 @@ class WbcController:
         self._last_command: Command | None = None
         self._gimbal = np.zeros(2)
         self.log: dict = {}
+        self.timing: dict = {}
 
     def __call__(self, m: Measurement) -> Command:
+        t0 = perf_counter()
         state = self.state.update(m.q, m.v)
+        t1 = perf_counter()
         refs = self.reference(m.t, state)
         if self.governor is not None:
             refs = self.governor(m.t, state, refs)
         magnitude = np.asarray(m.thrust, dtype=float)
-        refs.thrust_prev = np.column_stack([magnitude * np.sin(self._gimbal), magnitude * np.cos(self._gimbal)])
+        g = self._gimbal
+        refs.thrust_prev = np.array([[magnitude[0] * math.sin(g[0]), magnitude[0] * math.cos(g[0])],
+                                     [magnitude[1] * math.sin(g[1]), magnitude[1] * math.cos(g[1])]])
+        t2 = perf_counter()
         problem = self.builder.build(state, refs)
+        t3 = perf_counter()
         solution = self.solver.solve(problem)
+        t4 = perf_counter()
         if not solution.ok:
             self.qp_failures += 1
             self.last_diagnosis = solution.diagnosis
@@ -96,6 +107,9 @@ class WbcController:
                               thrust=np.clip(magnitude, 0.0, self.max_thrust) if last is None else last.thrust.copy(),
                               gimbal=self._gimbal.copy())
         self._gimbal = command.gimbal.copy()
+        t5 = perf_counter()
+        self.timing = {"pinocchio": t1 - t0, "references": t2 - t1, "build": t3 - t2, "solve": t4 - t3,
+                       "command": t5 - t4}
         self.log = {"qp_ok": solution.ok, "planned_forces": solution.forces,
                     "com_ref": refs.com, "thrust_cmd": command.thrust}
         return command

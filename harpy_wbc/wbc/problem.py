@@ -102,6 +102,7 @@ class WbcConfig:
     torque_margin: float = 0.0
     joint_limit_horizon: float = 0.02
     use_gimbal: bool = True
+    use_thrusters: bool = True
 
     def __post_init__(self):
         if not 0.0 <= self.friction_margin < 1.0:
@@ -123,7 +124,7 @@ class References:
         swing: per swinging side, (position, velocity, acceleration) of its foot frame.
         posture: wanted configuration (joint entries used).
         contact: per side, contact weight alpha in [0, 1] (0 = swing foot, 1 = full contact).
-        contact_rotation: per side, rotation of the contact frame (z = ground normal); identity on flat ground.
+        contact_rotation: per side, rotation of the contact frame (z = ground normal); None: flat ground.
         thrust_prev: per thruster, the (t_x, t_z) thrust acting now (N).
     """
 
@@ -135,7 +136,7 @@ class References:
     swing: dict = field(default_factory=dict)
     posture: np.ndarray | None = None
     contact: dict = field(default_factory=lambda: {"left": 1.0, "right": 1.0})
-    contact_rotation: dict = field(default_factory=lambda: {"left": np.eye(3), "right": np.eye(3)})
+    contact_rotation: dict | None = None
     thrust_prev: np.ndarray = field(default_factory=lambda: np.zeros((2, 2)))
 
 
@@ -165,10 +166,14 @@ class WbcProblem:
     torque_map: tuple
     layout: Layout
     thrust_lag: tuple  # (beta, previous magnitudes): the magnitude acting next is beta T_prev + (1 - beta) T_cmd
+    G: np.ndarray | None = None  # [A; C] stacked, with bounds glo <= G x <= gup (equality rows: glo = gup)
+    glo: np.ndarray | None = None
+    gup: np.ndarray | None = None
 
 
 _EYE = np.eye(3)
 _UP = np.array([0.0, 1.0])
+BIG = 1e20  # stands for infinity in bounds (proxsuite and daqp both take it)
 
 
 class WbcBuilder:
@@ -209,18 +214,20 @@ class WbcBuilder:
         angles = np.linspace(-self.gimbal, self.gimbal, n_seg + 1)
         self.chords = [((angles[k] + angles[k + 1]) / 2, (angles[k + 1] - angles[k]) / 2) for k in range(n_seg)]
         self._chord_cos = np.array([math.cos(half) for _, half in self.chords])
-        # fixed sizes, allocated once
+        # fixed sizes, allocated once: G = [A; C] and its bounds, so a dense solver gets one matrix
         self.n_eq = 8
         self.n_in = 6 + 2 * 5 + 2 * (2 + len(self.chords) + 1) + 2
         L = self.layout
-        self.D = np.zeros((nv, self.n))
+        m_rows = self.n_eq + self.n_in
+        self.G = np.zeros((m_rows, self.n))
+        self.glo = np.full(m_rows, -BIG)
+        self.gup = np.full(m_rows, BIG)
+        self.lb = np.full(self.n, -BIG)
+        self.ub = np.full(self.n, BIG)
+        # the dynamics rows: unactuated (equalities) then actuated (the torque rows of C)
+        self._dyn_order = np.concatenate([self.unact_v, self.act_v])
         for k, vi in enumerate(self.spring_v):
-            self.D[vi, L.stop(k)] = -1.0
-        self.C = np.zeros((self.n_in, self.n))
-        self.l = np.zeros(self.n_in)
-        self.u = np.zeros(self.n_in)
-        self.lb = np.full(self.n, -np.inf)
-        self.ub = np.full(self.n, np.inf)
+            self.G[int(np.where(self._dyn_order == vi)[0][0]), L.stop(k)] = -1.0
         self.K = np.zeros((40, nv))
         self.k = np.zeros(40)
         self._select_base_angular = np.zeros((3, nv))
@@ -228,23 +235,30 @@ class WbcBuilder:
         self._select_actuated = np.zeros((6, nv))
         self._select_actuated[np.arange(6), self.act_v] = 1.0
         self.H_const = None
-        # constant inequality rows: thrust cone and chords, spring stops
-        row = 6 + 2 * 5
+        self._friction_key: list = [None, None]
+        # row blocks (indices into G)
+        r = self.n_eq
+        self.rows = {"dynamics": slice(0, 8), "torque_limits": slice(r, r + 6)}
+        r += 6
+        for side in SIDES:
+            self.rows[f"friction_{side}"] = slice(r, r + 5)
+            r += 5
         tan_g = math.tan(self.gimbal)
-        for j in range(2):
+        for j, side in enumerate(SIDES):
             ts = L.thrust(j)
-            self.C[row, ts] = [1.0, -tan_g]  # t_x - tan(g) t_z <= 0
-            self.C[row + 1, ts] = [-1.0, -tan_g]
-            self.l[row:row + 2] = -np.inf
-            self.u[row:row + 2] = 0.0
+            self.rows[f"thrust_{side}"] = slice(r, r + 3 + len(self.chords))
+            self.G[r, ts] = [1.0, -tan_g]  # t_x - tan(g) t_z <= 0: inside the gimbal cone
+            self.G[r + 1, ts] = [-1.0, -tan_g]
+            self.gup[r:r + 2] = 0.0
             for c, (mid, _) in enumerate(self.chords):
-                self.C[row + 2 + c, ts] = [math.sin(mid), math.cos(mid)]
-                self.l[row + 2 + c] = -np.inf
-            self.u[row + 2 + len(self.chords)] = np.inf
-            row += 3 + len(self.chords)
+                self.G[r + 2 + c, ts] = [math.sin(mid), math.cos(mid)]
+            r += 3 + len(self.chords)
+        self.rows["spring_stops"] = slice(r, r + 2)
         for k, vi in enumerate(self.spring_v):
-            self.C[row + k, vi] = 1.0
-            self.u[row + k] = np.inf
+            self.G[r + k, vi] = 1.0
+        self.eq_rows = {"dynamics": slice(0, 8)}
+        self.in_rows = {name: slice(sl.start - self.n_eq, sl.stop - self.n_eq) for name, sl in self.rows.items()
+                        if name != "dynamics"}
 
     # --------------------------------------------------------------------------------------------
     def _constant_cost(self) -> None:
@@ -260,144 +274,155 @@ class WbcBuilder:
             ts = L.thrust(j)
             H[idx[ts], idx[ts]] += w["thrust_effort"] + w["thrust_smoothness"]
         self.H_const = H
+        self._g = np.zeros(n)
+        self._sqrt_w = {name: math.sqrt(value) for name, value in w.items()}
 
     def build(self, s: RobotState, refs: References) -> WbcProblem:
-        """The QP of one tick (see the module docstring for the formulation)."""
-        cfg, L, n, nv = self.config, self.layout, self.n, self.layout.nv
+        """The QP of one tick (see the module docstring for the formulation).
+
+        The returned problem's arrays are the builder's own buffers, valid until the next ``build``.
+        """
+        cfg, L, nv = self.config, self.layout, self.layout.nv
         w = cfg.weights
         if self.H_const is None:
             self._constant_cost()
-        C, lo, up, lb, ub = self.C, self.l, self.u, self.lb, self.ub
-        lb[:] = -np.inf
-        ub[:] = np.inf
+        G, glo, gup, lb, ub, rows = self.G, self.glo, self.gup, self.lb, self.ub, self.rows
+        order = self._dyn_order
+        n_eq = self.n_eq
 
-        # ---- dynamics: M dv - Jc^T f - B t - E lambda = tau_p - h (+ S^T tau on the actuated rows)
-        D = self.D
-        D[:, :nv] = s.M
-        feet = [s.foot["left_foot"], s.foot["right_foot"]]
-        for i, foot in enumerate(feet):
-            D[:, L.force(i)] = -foot["Jc"].T
-        for j, side in enumerate(SIDES):
-            th = s.thruster[f"{side}_thruster"]
-            D[:, L.thrust(j)] = -(th["J"].T @ th["R"][:, ::2])
+        # ---- dynamics rows: M dv - Jc^T f - B t - E lambda = tau_p - h (+ tau on the actuated rows)
+        G[0:14, :nv] = s.M[order]
+        feet = (s.foot["left_foot"], s.foot["right_foot"])
+        G[0:14, 14:17] = -feet[0]["Jc"].T[order]
+        G[0:14, 17:20] = -feet[1]["Jc"].T[order]
+        th_l, th_r = s.thruster["left_thruster"], s.thruster["right_thruster"]
+        G[0:14, 20:22] = -(th_l["J"].T @ th_l["R"][:, ::2])[order]
+        G[0:14, 22:24] = -(th_r["J"].T @ th_r["R"][:, ::2])[order]
         k_s, c_s, f0 = self.spring
         rhs = -s.h
         rhs[self.spring_v] -= f0 + k_s * s.q[self.spring_q] + c_s * s.v[self.spring_v]
         rhs[self.act_v] -= self.damping * s.v[self.act_v]
-        A = D[self.unact_v]
-        b = rhs[self.unact_v]
-        T = D[self.act_v]  # tau = T x + t0
-        t0 = -rhs[self.act_v]
-        eq_rows = {"dynamics": slice(0, 8)}
+        rhs = rhs[order]
+        glo[0:8] = gup[0:8] = rhs[0:8]
+        t0 = -rhs[8:14]  # tau = T x + t0 with T = G[8:14]
+        glo[8:14] = -self.tau_max - t0
+        gup[8:14] = self.tau_max - t0
 
-        # ---- inequalities: torques, friction, thrust, spring stops
-        C[0:6] = T
-        lo[0:6] = -self.tau_max - t0
-        up[0:6] = self.tau_max - t0
-        in_rows = {"torque_limits": slice(0, 6)}
-        row = 6
+        # ---- friction pyramids and normal-force ramps
+        lb[:] = -BIG
+        ub[:] = BIG
         active = []
         for i, side in enumerate(SIDES):
-            alpha = min(max(float(refs.contact.get(side, 0.0)), 0.0), 1.0)
+            alpha = refs.contact.get(side, 0.0)
+            alpha = 0.0 if alpha < 0.0 else (1.0 if alpha > 1.0 else float(alpha))
+            fr = rows[f"friction_{side}"].start
             fs = L.force(i)
+            R = _EYE if refs.contact_rotation is None else refs.contact_rotation.get(side, _EYE)
+            key = (alpha > 0.0, 0 if R is _EYE else R.tobytes())
+            if key != self._friction_key[i]:
+                self._friction_key[i] = key
+                G[fr:fr + 5] = 0.0
+                if alpha > 0.0:
+                    Rt = R.T
+                    t1, t2, nrm = Rt[0], Rt[1], Rt[2]
+                    mu = self.mu_eff
+                    G[fr:fr + 5, fs] = [t1 - mu * nrm, -t1 - mu * nrm, t2 - mu * nrm, -t2 - mu * nrm, nrm]
             if alpha > 0.0:
                 active.append(i)
-                Rt = refs.contact_rotation.get(side, _EYE).T
-                t1, t2, nrm = Rt[0], Rt[1], Rt[2]
-                mu = self.mu_eff
-                C[row + 0, fs] = t1 - mu * nrm
-                C[row + 1, fs] = -t1 - mu * nrm
-                C[row + 2, fs] = t2 - mu * nrm
-                C[row + 3, fs] = -t2 - mu * nrm
-                C[row + 4, fs] = nrm
-                lo[row:row + 4] = -np.inf
-                up[row:row + 4] = 0.0
-                lo[row + 4] = alpha * cfg.min_normal_force
-                up[row + 4] = alpha * cfg.max_normal_force
+                glo[fr:fr + 4] = -BIG
+                gup[fr:fr + 4] = 0.0
+                glo[fr + 4] = alpha * cfg.min_normal_force
+                gup[fr + 4] = alpha * cfg.max_normal_force
             else:
-                C[row:row + 5, fs] = 0.0
-                lo[row:row + 5] = -np.inf
-                up[row:row + 5] = np.inf
+                glo[fr:fr + 5] = -BIG
+                gup[fr:fr + 5] = BIG
                 lb[fs] = 0.0
                 ub[fs] = 0.0
-            in_rows[f"friction_{side}"] = slice(row, row + 5)
-            row += 5
+
+        # ---- thrust: gimbal cone (constant rows), reachable magnitude (spin-up lag), one way
         beta = self.beta
         prev = np.asarray(refs.thrust_prev, dtype=float).reshape(2, 2)
         mags = np.sqrt((prev * prev).sum(axis=1))
-        n_chords = len(self.chords)
+        n_ch = len(self.chords)
         for j, side in enumerate(SIDES):
+            tr = rows[f"thrust_{side}"].start
             ts = L.thrust(j)
-            t_hi = beta * mags[j] + (1.0 - beta) * self.t_max
-            up[row + 2:row + 2 + n_chords] = t_hi * self._chord_cos
-            last = row + 2 + n_chords
-            C[last, ts] = prev[j] / mags[j] if mags[j] > 1e-6 else _UP
-            lo[last] = beta * mags[j]
-            in_rows[f"thrust_{side}"] = slice(row, last + 1)
-            row = last + 1
+            gup[tr + 2:tr + 2 + n_ch] = (beta * mags[j] + (1.0 - beta) * self.t_max) * self._chord_cos
+            G[tr + 2 + n_ch, ts] = prev[j] / mags[j] if mags[j] > 1e-6 else _UP
+            glo[tr + 2 + n_ch] = beta * mags[j] if cfg.use_thrusters else -BIG
             lb[ts.start + 1] = 0.0  # t_z >= 0: fans push one way
             if self.gimbal == 0.0:
                 lb[ts.start] = ub[ts.start] = 0.0
+            if not cfg.use_thrusters:
+                lb[ts] = ub[ts] = 0.0
+
+        # ---- ankle springs on their preload stop: lambda >= 0 and s_ddot >= 0, else lambda = 0
+        sr = rows["spring_stops"].start
         for k in range(2):
             on_stop = s.q[self.spring_q[k]] < SPRING_STOP_TOLERANCE
-            lo[row + k] = 0.0 if on_stop else -np.inf  # on the stop, the spring can only compress
+            glo[sr + k] = 0.0 if on_stop else -BIG
             lb[L.stop(k)] = 0.0
-            ub[L.stop(k)] = np.inf if on_stop else 0.0
-        in_rows["spring_stops"] = slice(row, row + 2)
+            ub[L.stop(k)] = BIG if on_stop else 0.0
 
         # ---- joint limits through acceleration bounds
         h = cfg.joint_limit_horizon
         q = s.q[self.act_q]
         v = s.v[self.act_v]
-        a_lo = np.maximum(2.0 * (self.q_lower - q - v * h) / h**2, (-self.v_max - v) / cfg.dt)
-        a_hi = np.minimum(2.0 * (self.q_upper - q - v * h) / h**2, (self.v_max - v) / cfg.dt)
+        a_lo = np.maximum(2.0 * (self.q_lower - q - v * h) / (h * h), (-self.v_max - v) / cfg.dt)
+        a_hi = np.minimum(2.0 * (self.q_upper - q - v * h) / (h * h), (self.v_max - v) / cfg.dt)
         lb[self.act_v] = np.minimum(a_lo, a_hi)  # already past a limit: decelerate as hard as allowed
         ub[self.act_v] = a_hi
 
-        # ---- tasks on the accelerations, stacked: rows K (weighted by sqrt(w)), targets k
-        K, k = self.K, self.k
+        # ---- tasks on the accelerations, stacked: rows K (scaled by sqrt(w)), targets k
+        K, kk = self.K, self.k
         r = 0
         tasks = {}
-
-        def put(name, weight, rows, target):
-            nonlocal r
-            m = rows.shape[0]
-            sw = math.sqrt(weight)
-            K[r:r + m] = sw * rows
-            k[r:r + m] = sw * target
-            tasks[name] = (slice(r, r + m), weight)
-            r += m
-
+        sq = self._sqrt_w
         for i in active:
             foot = feet[i]
-            put(f"contact_{SIDES[i]}", w["contact"], foot["Jc"],
-                -foot["contact_drift"] - cfg.contact_kv * (foot["Jc"] @ s.v))
+            K[r:r + 3] = sq["contact"] * foot["Jc"]
+            kk[r:r + 3] = sq["contact"] * (-foot["contact_drift"] - cfg.contact_kv * (foot["Jc"] @ s.v))
+            tasks[f"contact_{SIDES[i]}"] = (slice(r, r + 3), w["contact"])
+            r += 3
         a_com = refs.com_acceleration + cfg.com_kp * (refs.com - s.com) + cfg.com_kd * (refs.com_velocity - s.com_velocity)
-        put("com", w["com"], s.J_com, a_com - s.com_drift)
+        K[r:r + 3] = sq["com"] * s.J_com
+        kk[r:r + 3] = sq["com"] * (a_com - s.com_drift)
+        tasks["com"] = (slice(r, r + 3), w["com"])
+        r += 3
         err = pin.log3(refs.base_rotation.T @ s.base_rotation)  # base frame
-        put("torso", w["torso"], self._select_base_angular,
-            -cfg.torso_kp * err + cfg.torso_kd * (refs.base_angular_velocity - s.v[3:6]))
+        K[r:r + 3] = sq["torso"] * self._select_base_angular
+        kk[r:r + 3] = sq["torso"] * (-cfg.torso_kp * err + cfg.torso_kd * (refs.base_angular_velocity - s.v[3:6]))
+        tasks["torso"] = (slice(r, r + 3), w["torso"])
+        r += 3
         for i, side in enumerate(SIDES):
             if side in refs.swing:
                 p_ref, v_ref, a_ref = refs.swing[side]
                 foot = feet[i]
                 a_des = a_ref + cfg.swing_kp * (p_ref - foot["position"]) + cfg.swing_kd * (v_ref - foot["J"] @ s.v)
-                put(f"swing_{side}", w["swing"], foot["J"], a_des - foot["drift"])
+                K[r:r + 3] = sq["swing"] * foot["J"]
+                kk[r:r + 3] = sq["swing"] * (a_des - foot["drift"])
+                tasks[f"swing_{side}"] = (slice(r, r + 3), w["swing"])
+                r += 3
         if refs.posture is not None:
-            put("posture", w["posture"], self._select_actuated,
-                cfg.posture_kp * (refs.posture[self.act_q] - q) - cfg.posture_kd * v)
-        put("angular_momentum", w["angular_momentum"], s.A_g[3:6],
-            -cfg.angular_momentum_kd * s.momentum[3:6] - s.momentum_drift[3:6])
-        Kr, kr = K[:r], k[:r]
+            K[r:r + 6] = sq["posture"] * self._select_actuated
+            kk[r:r + 6] = sq["posture"] * (cfg.posture_kp * (refs.posture[self.act_q] - q) - cfg.posture_kd * v)
+            tasks["posture"] = (slice(r, r + 6), w["posture"])
+            r += 6
+        if w["angular_momentum"] > 0:
+            K[r:r + 3] = sq["angular_momentum"] * s.A_g[3:6]
+            kk[r:r + 3] = sq["angular_momentum"] * (-cfg.angular_momentum_kd * s.momentum[3:6] - s.momentum_drift[3:6])
+            tasks["angular_momentum"] = (slice(r, r + 3), w["angular_momentum"])
+            r += 3
+        Kr, kr = K[:r], kk[:r]
         H = self.H_const.copy()
         H[:nv, :nv] += Kr.T @ Kr
-        g = np.zeros(n)
+        g = self._g
         g[:nv] = -(Kr.T @ kr)
-        g[L.thrust(0).start:L.thrust(1).stop] = -w["thrust_smoothness"] * prev.reshape(4)
+        g[20:24] = -w["thrust_smoothness"] * prev.reshape(4)
         tasks["thrust_effort"] = (None, w["thrust_effort"])
         tasks["thrust_smoothness"] = (None, w["thrust_smoothness"])
         tasks["force_regularization"] = (None, w["force_regularization"])
 
-        return WbcProblem(H=H, g=g, A=A, b=b, C=C.copy(), l=lo.copy(), u=up.copy(), lb=lb.copy(), ub=ub.copy(),
-                          eq_rows=eq_rows, in_rows=in_rows, tasks=tasks, task_rows=(Kr.copy(), kr.copy()),
-                          torque_map=(T, t0), layout=L, thrust_lag=(beta, mags))
+        return WbcProblem(H=H, g=g, A=G[:n_eq], b=glo[:n_eq], C=G[n_eq:], l=glo[n_eq:], u=gup[n_eq:], lb=lb, ub=ub,
+                          eq_rows=self.eq_rows, in_rows=self.in_rows, tasks=tasks, task_rows=(Kr, kr),
+                          torque_map=(G[8:14], t0), layout=L, thrust_lag=(beta, mags), G=G, glo=glo, gup=gup)

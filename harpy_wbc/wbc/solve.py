@@ -1,4 +1,8 @@
-"""Solving the whole-body QP: proxsuite (warm-started) by default, any qpsolvers backend by name.
+"""Solving the whole-body QP: DAQP (direct) by default, proxsuite (warm-started), or any qpsolvers backend.
+
+The default was chosen by measurement (``benchmarks/qp_solvers.py``, on thousands of QPs from a
+pushed stand): DAQP's dual active set solves these 26-variable problems in about 3 us plus about
+15 us of set-up, proxsuite's dense solver (warm-started, equilibration kept) takes about 65 us.
 
 A solve is accepted when the solver reports success, the solution is finite, and it satisfies every
 constraint to ``tolerance``. Otherwise the solution is marked failed and :func:`diagnose` names the
@@ -20,7 +24,8 @@ from harpy_wbc.errors import ParameterError
 from harpy_wbc.wbc.problem import WbcProblem
 
 BIG = 1e20
-SOLVERS = ("proxsuite",) + tuple(qpsolvers.available_solvers)
+SOLVERS = ("daqp", "proxsuite") + tuple(f"qpsolvers:{name}" for name in qpsolvers.available_solvers)
+_DAQP_EQUALITY = 5  # DAQP's sense flag for an equality (active and immutable)
 
 
 @dataclass
@@ -53,6 +58,10 @@ class WbcSolution:
 
 def constraint_violation(problem: WbcProblem, x: np.ndarray) -> float:
     """Largest violation of any constraint by ``x`` (in the constraints' own units)."""
+    if problem.G is not None:
+        r = problem.G @ x
+        return float(max((problem.glo - r).max(), (r - problem.gup).max(), (problem.lb - x).max(),
+                         (x - problem.ub).max(), 0.0))
     eq = np.abs(problem.A @ x - problem.b).max(initial=0.0)
     cx = problem.C @ x
     ineq = max(np.max(problem.l - cx, initial=0.0), np.max(cx - problem.u, initial=0.0))
@@ -73,8 +82,10 @@ class WbcSolver:
         tolerance: accepted constraint violation.
     """
 
-    def __init__(self, solver: str = "proxsuite", tolerance: float = 1e-5, max_thrust: float = 53.0,
+    def __init__(self, solver: str = "daqp", tolerance: float = 1e-5, max_thrust: float = 53.0,
                  gimbal_range: float = 0.5):
+        if solver in qpsolvers.available_solvers and solver not in ("daqp", "proxsuite"):
+            solver = f"qpsolvers:{solver}"
         if solver not in SOLVERS:
             raise ParameterError(f"unknown QP solver {solver!r} (available: {', '.join(SOLVERS)})")
         self.solver = solver
@@ -102,13 +113,33 @@ class WbcSolver:
         status = self._qp.results.info.status
         return self._qp.results.x.copy(), status == proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED, str(status)
 
+    def _daqp(self, p: WbcProblem) -> tuple[np.ndarray, bool, str]:
+        import daqp
+
+        if p.G is not None:
+            G, lo, up = p.G, p.glo, p.gup
+        else:
+            G = np.vstack([p.A, p.C])
+            lo = _finite(np.concatenate([p.b, p.l]))
+            up = _finite(np.concatenate([p.b, p.u]))
+        n, n_eq = p.H.shape[0], p.A.shape[0]
+        bu = np.concatenate([p.ub, up])
+        bl = np.concatenate([p.lb, lo])
+        sense = np.zeros(bu.size, dtype=np.int32)
+        sense[n:n + n_eq] = _DAQP_EQUALITY
+        x, _, flag, _ = daqp.solve(p.H, p.g, G, bu, bl, sense)
+        return np.asarray(x, dtype=float), flag == 1, "solved" if flag == 1 else f"daqp exit flag {flag}"
+
     def _qpsolvers(self, p: WbcProblem, solver: str) -> tuple[np.ndarray, bool, str]:
-        finite_l, finite_u = np.isfinite(p.l), np.isfinite(p.u)
-        G = np.vstack([p.C[finite_u], -p.C[finite_l]])
-        h = np.concatenate([p.u[finite_u], -p.l[finite_l]])
-        problem = qpsolvers.Problem(p.H, p.g, G, h, p.A, p.b, _finite(p.lb), _finite(p.ub))
+        real_l, real_u = p.l > -BIG / 2, p.u < BIG / 2
+        G = np.vstack([p.C[real_u], -p.C[real_l]])
+        h = np.concatenate([p.u[real_u], -p.l[real_l]])
+        lb = np.where(p.lb > -BIG / 2, p.lb, -np.inf)
+        ub = np.where(p.ub < BIG / 2, p.ub, np.inf)
+        problem = qpsolvers.Problem(p.H, p.g, G, h, p.A, p.b, lb, ub)
+        options = {"eps_abs": 1e-7, "eps_rel": 0.0} if solver == "osqp" else {}
         try:
-            sol = qpsolvers.solve_problem(problem, solver=solver)
+            sol = qpsolvers.solve_problem(problem, solver=solver, **options)
         except Exception as exc:  # a backend's own error: report it, never raise in the loop
             return np.full(p.H.shape[0], np.nan), False, f"{solver} raised {type(exc).__name__}: {exc}"
         if not sol.found or sol.x is None:
@@ -117,33 +148,37 @@ class WbcSolver:
 
     def _raw(self, p: WbcProblem, solver: str | None = None) -> tuple[np.ndarray, bool, str]:
         solver = solver or self.solver
-        return self._proxsuite(p) if solver == "proxsuite" else self._qpsolvers(p, solver)
+        if solver == "daqp":
+            return self._daqp(p)
+        if solver == "proxsuite":
+            return self._proxsuite(p)
+        return self._qpsolvers(p, solver.split(":", 1)[1])
 
     def solve(self, p: WbcProblem) -> WbcSolution:
         t0 = time.perf_counter()
         x, ok, status = self._raw(p)
         solve_us = (time.perf_counter() - t0) * 1e6
-        if ok and (not np.all(np.isfinite(x)) or constraint_violation(p, x) > self.tolerance):
-            ok, status = False, f"{status}, but the solution violates its constraints by {constraint_violation(p, x):.2e}"
+        if ok:
+            violation = constraint_violation(p, x)  # NaN-safe: a NaN makes it NaN, which fails the test
+            if not violation <= self.tolerance:
+                ok, status = False, f"{status}, but the solution violates its constraints by {violation:.2e}"
         if not ok:
             self._qp = None  # do not warm-start from a failed solve
             return WbcSolution(ok=False, status=status, x=x, diagnosis=diagnose(p, self), solve_us=solve_us)
         return self.unpack(p, x, status, solve_us)
 
     def unpack(self, p: WbcProblem, x: np.ndarray, status: str = "solved", solve_us: float = 0.0) -> WbcSolution:
-        L = p.layout
         T, t0 = p.torque_map
-        thrust = np.array([x[L.thrust(0)], x[L.thrust(1)]])
+        thrust = x[20:24].reshape(2, 2)
         beta, prev = p.thrust_lag
-        magnitude = np.linalg.norm(thrust, axis=1)
+        magnitude = np.sqrt((thrust * thrust).sum(axis=1))
         command = (magnitude - beta * prev) / (1.0 - beta) if beta < 1.0 else magnitude
-        gimbal = np.array([math.atan2(tx, tz) if tz > 1e-9 else 0.0 for tx, tz in thrust])
+        g_max, t_max = self.gimbal_range, self.max_thrust
+        gimbal = [min(max(math.atan2(tx, tz), -g_max), g_max) if tz > 1e-9 else 0.0 for tx, tz in thrust]
         return WbcSolution(
-            ok=True, status=status, x=x, dv=x[L.dv].copy(),
-            forces=np.array([x[L.force(0)], x[L.force(1)]]), thrust=thrust, torque=T @ x + t0,
-            thrust_command=np.clip(command, 0.0, self.max_thrust),
-            gimbal=np.clip(gimbal, -self.gimbal_range, self.gimbal_range),
-            stop_forces=np.array([x[L.stop(0)], x[L.stop(1)]]), solve_us=solve_us)
+            ok=True, status=status, x=x, dv=x[:14], forces=x[14:20].reshape(2, 3), thrust=thrust, torque=T @ x + t0,
+            thrust_command=np.array([min(max(c, 0.0), t_max) for c in command]), gimbal=np.array(gimbal),
+            stop_forces=x[24:26], solve_us=solve_us)
 
 
 def task_residuals(p: WbcProblem, x: np.ndarray) -> dict:
@@ -165,20 +200,22 @@ def relaxed(p: WbcProblem, name: str) -> WbcProblem:
 
     q = copy.copy(p)
     q.A, q.b, q.C, q.l, q.u, q.lb, q.ub = p.A.copy(), p.b.copy(), p.C.copy(), p.l.copy(), p.u.copy(), p.lb.copy(), p.ub.copy()
+    q.H, q.g = p.H.copy(), p.g.copy()
+    q.G = q.glo = q.gup = None  # the relaxed copy is solved from A, b, C, l, u
     if name in p.eq_rows:
         rows = p.eq_rows[name]
         q.A[rows] = 0.0
         q.b[rows] = 0.0
     elif name in p.in_rows:
         rows = p.in_rows[name]
-        q.l[rows] = -np.inf
-        q.u[rows] = np.inf
+        q.l[rows] = -BIG
+        q.u[rows] = BIG
     elif name == "joint_limits":
-        q.lb[p.layout.dv] = -np.inf
-        q.ub[p.layout.dv] = np.inf
+        q.lb[p.layout.dv] = -BIG
+        q.ub[p.layout.dv] = BIG
     elif name == "bounds":
-        q.lb[:] = -np.inf
-        q.ub[:] = np.inf
+        q.lb[:] = -BIG
+        q.ub[:] = BIG
     else:
         raise ParameterError(f"no constraint set {name!r} in the problem")
     return q
@@ -189,7 +226,7 @@ def diagnose(p: WbcProblem, solver: WbcSolver) -> str:
     groups = list(p.in_rows) + ["joint_limits"] + [k for k in p.eq_rows if k != "dynamics"] + ["bounds"]
     for name in groups:
         q = relaxed(p, name)
-        x, ok, _ = WbcSolver(solver.solver if solver.solver != "proxsuite" else "proxsuite")._raw(q)
+        x, ok, _ = WbcSolver(solver.solver)._raw(q)
         if ok and np.all(np.isfinite(x)) and constraint_violation(q, x) <= solver.tolerance:
             return f"infeasible: the '{name}' constraints cannot be met together with the rest"
     return "infeasible even with any one constraint set relaxed (the dynamics cannot be met)"

@@ -5,8 +5,9 @@ nonlinear effects ``h`` (Coriolis, centrifugal, gravity), and for each frame the
 
 * the feet's **contact point** at the bottom of the foot sphere, offset ``d = (0, 0, -r)`` (world)
   from the foot frame: :math:`J_c = J_v - [d]_\times J_\omega`, drift
-  :math:`\dot J_c v = a_v - [d]_\times (\dot J_\omega v) + \omega \times (\omega \times d)` (the sphere
-  rolls without slipping when :math:`J_c \dot v + \dot J_c v = 0`);
+  :math:`\dot J_c v = a_v - [d]_\times (\dot J_\omega v)`. The contact point stays at the sphere's bottom
+  (``d`` is constant in the world), so the sphere rolls without slipping when
+  :math:`v_o + \omega \times d = 0`, i.e. :math:`J_c \dot v + \dot J_c v = 0`;
 * the feet's frame origin (swing tracking): :math:`J_v`, drift :math:`a_v` (classical, ``v_dot = 0``);
   velocities are ``J v`` where needed;
 * each thruster's frame: linear Jacobian and rotation (a force along its axes maps to generalized
@@ -63,16 +64,13 @@ class RobotState:
             jac = pin.getFrameJacobian(m, d, fid, _LWA)
             acc = pin.getFrameClassicalAcceleration(m, d, fid, _LWA).vector
             jv, jw = jac[:3], jac[3:]
-            omega = jw @ v
             jc = jv - sk @ jw
-            # omega x (omega x d) = omega (omega . d) - d |omega|^2
-            centripetal = omega * (omega @ offset) - offset * (omega @ omega)
             self.foot[name] = {
                 "position": d.oMf[fid].translation,
                 "J": jv,
                 "drift": acc[:3],
                 "Jc": jc,
-                "contact_drift": acc[:3] - sk @ acc[3:] + centripetal,
+                "contact_drift": acc[:3] - sk @ acc[3:],
             }
         self.thruster = {}
         for name, fid in zip(THRUSTER_FRAMES, self._thruster_ids):

@@ -1,0 +1,180 @@
+"""``harpy-wbc bench``: controller timing on a moving state, with a breakdown and peers.
+
+The states come from a closed-loop run of the ``stand`` scenario with a 2 N s push (MuJoCo, torque
+control): thousands of realistic ``(q, v, thrust)`` with the whole-body QP working hard. Each is then
+replayed through a fresh controller, timing every tick:
+
+* ``wbc_tick_us``: the full Harpy tick (Pinocchio state, references and ERG, QP build, proxsuite
+  solve, command), with ``wbc_breakdown_us`` per stage (medians);
+* ``peer_task_us``: our tick on a peer-comparable task set (no thrusters: CoM, torso orientation,
+  posture, two point contacts with friction pyramids, torque bounds);
+* ``peers.placo.tick_us``: the same task set in placo's DynamicsSolver (same environment), per tick
+  (state update, kinematics, solve);
+* ``peers.tsid.tick_us``: null unless TSID's separate environment exists (see docs/bench.md).
+
+Every figure is ``{median, p99}`` in microseconds over ``ticks`` ticks.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+
+import numpy as np
+
+from harpy_wbc.model.robot import load_harpy
+
+
+def _stats(samples) -> dict:
+    a = np.asarray(samples, dtype=float) * 1e6
+    return {"median": round(float(np.median(a)), 2), "p99": round(float(np.percentile(a, 99)), 2)}
+
+
+def record_states(ticks: int) -> list:
+    """Measurements of a stand-with-push closed loop (cycled to ``ticks``)."""
+    from harpy_wbc import scenarios
+
+    scenario = scenarios.get_scenario("stand")
+    params = scenario.resolve({"push_ns": 2.0, "push_time": 0.3})
+    setup = scenario.build(params, 0)
+    plant, controller = setup.plant, setup.controller
+    m = plant.measure()
+    out = []
+    for _ in range(min(ticks, 1000)):
+        out.append(m)
+        m = plant.step(controller(m))
+    return [out[i % len(out)] for i in range(ticks)]
+
+
+def _wbc_controller(robot, thrusters: bool):
+    from harpy_wbc.governor.erg import ComGovernor
+    from harpy_wbc.wbc.controller import StandingReference, WbcController
+    from harpy_wbc.wbc.problem import WbcConfig
+    from harpy_wbc.wbc.state import RobotState
+
+    config = WbcConfig()
+    if not thrusters:
+        config.use_thrusters = False
+        config.weights = dict(config.weights, angular_momentum=0.0)
+    com = RobotState(robot).update(robot.q_neutral, np.zeros(robot.model.nv)).com.copy()
+    governor = ComGovernor.for_robot(robot, config) if thrusters else None
+    return WbcController(robot, StandingReference(com=com, posture=robot.q_neutral.copy()), config, governor=governor)
+
+
+def time_wbc(states, thrusters: bool = True) -> dict:
+    robot = load_harpy()
+    controller = _wbc_controller(robot, thrusters)
+    totals, parts = [], {}
+    for m in states:
+        t0 = time.perf_counter()
+        controller(m)
+        totals.append(time.perf_counter() - t0)
+        for key, value in controller.timing.items():
+            parts.setdefault(key, []).append(value)
+    return {"tick": _stats(totals), "breakdown": {k: _stats(v)["median"] for k, v in parts.items()},
+            "qp_failures": controller.qp_failures}
+
+
+def time_placo(states) -> dict:
+    """The peer task set in placo's DynamicsSolver, on the same states."""
+    import placo
+
+    from harpy_wbc.model.parameters import DEFAULT_URDF
+    from harpy_wbc.wbc.state import RobotState
+
+    robot = load_harpy()
+    wrapper = placo.RobotWrapper(str(DEFAULT_URDF), placo.Flags.ignore_collisions)
+    solver = placo.DynamicsSolver(wrapper)
+    solver.dt = 0.002
+    solver.mask_fbase(False)
+    solver.enable_torque_limits(True)
+    com = RobotState(robot).update(robot.q_neutral, np.zeros(robot.model.nv)).com.copy()
+    com_task = solver.add_com_task(com)
+    com_task.configure("com", "soft", 100.0)
+    orientation = solver.add_orientation_task("base_link", np.eye(3))
+    orientation.configure("torso", "soft", 30.0)
+    posture = solver.add_joints_task()
+    names = ["left_hip_frontal", "left_hip_sagittal", "left_knee", "right_hip_frontal", "right_hip_sagittal", "right_knee"]
+    posture.set_joints({n: float(robot.q_neutral[robot.q_index[n]]) for n in names})
+    posture.configure("posture", "soft", 0.3)
+    for side in ("left", "right"):
+        gear = solver.add_gear_task()
+        gear.set_gear(f"{side}_tarsus_joint", f"{side}_knee", -1.0)  # placo ignores <mimic>
+        gear.configure(f"{side}_pantograph", "hard", 1.0)
+        springs = solver.add_joints_task()
+        springs.set_joints({f"{side}_ankle_spring": 0.0})
+        springs.configure(f"{side}_spring", "soft", 1.0)
+        foot = solver.add_position_task(f"{side}_foot", np.zeros(3))
+        contact = solver.add_point_contact(foot)
+        contact.mu = robot.params.contact.friction
+        contact.unilateral = True
+    mapping = _placo_mapping(robot, wrapper)
+    times = []
+    for m in states:
+        t0 = time.perf_counter()
+        q, qd = mapping(m.q, m.v)
+        wrapper.state.q = q
+        wrapper.state.qd = qd
+        wrapper.update_kinematics()
+        solver.solve(False)
+        times.append(time.perf_counter() - t0)
+    return {"tick": _stats(times)}
+
+
+def _placo_mapping(robot, wrapper):
+    """Our (q, v) to placo's, whose model keeps the tarsus joints (``tarsus = -knee``)."""
+    nq, nv = wrapper.model.nq, wrapper.model.nv
+    pairs_q, pairs_v, mimic = [], [], []
+    for name in robot.q_index:
+        jid = wrapper.model.getJointId(name)
+        pairs_q.append((robot.q_index[name], wrapper.model.joints[jid].idx_q))
+        pairs_v.append((robot.v_index[name], wrapper.model.joints[jid].idx_v))
+    for side in ("left", "right"):
+        t = wrapper.model.joints[wrapper.model.getJointId(f"{side}_tarsus_joint")]
+        mimic.append((robot.q_index[f"{side}_knee"], robot.v_index[f"{side}_knee"], t.idx_q, t.idx_v))
+    src_q = np.array([a for a, _ in pairs_q])
+    dst_q = np.array([b for _, b in pairs_q])
+    src_v = np.array([a for a, _ in pairs_v])
+    dst_v = np.array([b for _, b in pairs_v])
+
+    def convert(q, v):
+        pq, pv = np.zeros(nq), np.zeros(nv)
+        pq[:7], pv[:6] = q[:7], v[:6]
+        pq[dst_q], pv[dst_v] = q[src_q], v[src_v]
+        for kq, kv, tq, tv in mimic:
+            pq[tq], pv[tv] = -q[kq], -v[kv]
+        return pq, pv
+
+    return convert
+
+
+def run_bench(ticks: int = 3000, with_tsid: bool = False, progress: bool = False) -> dict:
+    def say(text):
+        if progress:
+            print(text, file=sys.stderr, flush=True)
+
+    say(f"recording {ticks} states of a pushed stand in MuJoCo ...")
+    states = record_states(ticks)
+    say("timing the full Harpy QP ...")
+    full = time_wbc(states, thrusters=True)
+    say("timing the peer task set (ours, placo) ...")
+    peer = time_wbc(states, thrusters=False)
+    placo_times = time_placo(states)
+    ratio = peer["tick"]["median"] / placo_times["tick"]["median"]
+    tsid = {"tick_us": None, "note": "not run (use --with-tsid)"}
+    if with_tsid:
+        from harpy_wbc.bench_tsid import time_tsid
+
+        say("timing TSID in its own environment ...")
+        tsid = time_tsid(states)
+    return {
+        "ticks": ticks,
+        "wbc_tick_us": full["tick"],
+        "wbc_breakdown_us": full["breakdown"],
+        "wbc_qp_failures": full["qp_failures"],
+        "peer_task_us": peer["tick"],
+        "peer_breakdown_us": peer["breakdown"],
+        "peers": {"placo": {"tick_us": placo_times["tick"]}, "tsid": tsid},
+        "peer_ratio_placo": round(ratio, 3),
+        "mpc_solve_us": {"median": None, "p99": None},
+    }

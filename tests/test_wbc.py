@@ -1,0 +1,239 @@
+"""The whole-body QP: physics of its solutions, limits, Jacobians against finite differences, the ERG,
+failure handling, and standing in MuJoCo."""
+
+import math
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from harpy_wbc import ParameterError, scenarios
+from harpy_wbc.governor.erg import ComGovernor
+from harpy_wbc.sim.imu import ImuNoise
+from harpy_wbc.sim.plant import HarpyPlant, PlantConfig
+from harpy_wbc.types import Measurement
+from harpy_wbc.wbc.controller import StandingReference, WbcController
+from harpy_wbc.wbc.problem import References, WbcBuilder, WbcConfig
+from harpy_wbc.wbc.solve import WbcSolver, constraint_violation
+from harpy_wbc.wbc.state import RobotState
+
+RNG = np.random.default_rng(7)
+
+
+def _random_state(robot, scale=0.3):
+    q = robot.q_neutral.copy()
+    q[7:] += RNG.uniform(-0.05, 0.05, size=q.size - 7)
+    q[[robot.q_index["left_ankle_spring"], robot.q_index["right_ankle_spring"]]] = [0.004, 0.006]
+    quat = pin.Quaternion(pin.exp3(RNG.normal(scale=0.05, size=3)))
+    q[3:7] = quat.coeffs()
+    v = RNG.normal(scale=scale, size=robot.model.nv)
+    return q, v
+
+
+def _solve(robot, q, v, refs=None, config=None, solver="daqp"):
+    state = RobotState(robot).update(q, v)
+    refs = refs or References(com=state.com + np.array([0.01, -0.01, 0.0]), posture=robot.q_neutral,
+                              thrust_prev=np.array([[0.0, 3.0], [0.5, 4.0]]))
+    builder = WbcBuilder(robot, config or WbcConfig())
+    problem = builder.build(state, refs)
+    solution = WbcSolver(solver).solve(problem)
+    return state, problem, solution
+
+
+def test_solution_satisfies_the_floating_base_dynamics(robot):
+    """Independent check with Pinocchio's RNEA: M dv + h = S^T tau + Jc^T f + B t + tau_passive + E lambda."""
+    for _ in range(5):
+        q, v = _random_state(robot)
+        state, problem, sol = _solve(robot, q, v)
+        assert sol.ok, sol.diagnosis
+        lhs = pin.rnea(robot.model, robot.model.createData(), q, v, sol.dv)
+        rhs = np.zeros(robot.model.nv)
+        for i, side in enumerate(("left", "right")):
+            rhs += state.foot[f"{side}_foot"]["Jc"].T @ sol.forces[i]
+            th = state.thruster[f"{side}_thruster"]
+            rhs += th["J"].T @ (th["R"] @ np.array([sol.thrust[i, 0], 0.0, sol.thrust[i, 1]]))
+        act = [robot.v_index[n] for n in ("left_hip_frontal", "left_hip_sagittal", "left_knee",
+                                         "right_hip_frontal", "right_hip_sagittal", "right_knee")]
+        rhs[act] += sol.torque - robot.params.drive.joint_damping * v[act]
+        p = robot.params.ankle_spring
+        for k, name in enumerate(("left_ankle_spring", "right_ankle_spring")):
+            vi, qi = robot.v_index[name], robot.q_index[name]
+            rhs[vi] += -(p.preload + p.stiffness * q[qi]) - p.damping * v[vi] + sol.stop_forces[k]
+        np.testing.assert_allclose(lhs, rhs, atol=1e-6)
+
+
+def test_forces_thrust_and_torques_within_their_limits(robot, params):
+    config = WbcConfig()
+    mu_eff = params.contact.friction * (1 - config.friction_margin) / math.sqrt(2)
+    for _ in range(10):
+        q, v = _random_state(robot, scale=1.0)
+        _, problem, sol = _solve(robot, q, v, config=config)
+        assert sol.ok, sol.diagnosis
+        assert constraint_violation(problem, sol.x) < 1e-6
+        for f in sol.forces:
+            assert f[2] >= config.min_normal_force - 1e-6
+            assert abs(f[0]) <= mu_eff * f[2] + 1e-6 and abs(f[1]) <= mu_eff * f[2] + 1e-6
+            assert math.hypot(f[0], f[1]) <= params.contact.friction * f[2]  # inside the true cone
+        assert np.all(np.abs(sol.torque) <= params.drive.peak_torque + 1e-6)
+        assert np.all(np.linalg.norm(sol.thrust, axis=1) <= params.thruster.max_thrust + 1e-6)
+        assert np.all(sol.thrust[:, 1] >= -1e-9)
+        assert np.all(np.abs(sol.gimbal) <= params.thruster.gimbal_range + 1e-9)
+        assert np.all((sol.thrust_command >= 0) & (sol.thrust_command <= params.thruster.max_thrust))
+
+
+def test_thrust_follows_the_fans_spin_up_lag(robot):
+    """From 3 N, one tick can only reach what the first-order lag allows."""
+    q, v = _random_state(robot, scale=0.0)
+    state = RobotState(robot).update(q, v)
+    refs = References(com=state.com + np.array([0.0, 0.0, 0.2]), thrust_prev=np.array([[0.0, 3.0], [0.0, 3.0]]))
+    builder = WbcBuilder(robot)
+    sol = WbcSolver().solve(builder.build(state, refs))
+    assert sol.ok
+    beta = builder.beta
+    top = beta * 3.0 + (1 - beta) * robot.params.thruster.max_thrust
+    assert np.all(np.linalg.norm(sol.thrust, axis=1) <= top + 1e-6)
+    assert np.all(np.linalg.norm(sol.thrust, axis=1) >= beta * 3.0 - 1e-6)
+
+
+def test_task_jacobians_and_drifts_against_finite_differences(robot):
+    def _fd(f, q, v, eps=1e-6):  # d/dt f(q(t)) along q_dot = v, central differences on the manifold
+        return (f(pin.integrate(robot.model, q, v * eps)) - f(pin.integrate(robot.model, q, -v * eps))) / (2 * eps)
+
+    q, v = _random_state(robot, scale=0.5)
+    state = RobotState(robot).update(q, v)
+    data = robot.model.createData()
+
+    def contact_point_at(qq, side, d):  # the body point that sits at the bottom of the sphere at q
+        pin.framesForwardKinematics(robot.model, data, qq)
+        frame = data.oMf[robot.frame_ids[f"{side}_foot"]]
+        return frame.translation + frame.rotation @ d
+
+    for side in ("left", "right"):
+        foot = state.foot[f"{side}_foot"]
+        pin.framesForwardKinematics(robot.model, data, q)
+        d_local = data.oMf[robot.frame_ids[f"{side}_foot"]].rotation.T @ np.array([0, 0, -robot.params.geometry.foot_radius])
+        np.testing.assert_allclose(foot["Jc"] @ v, _fd(lambda qq: contact_point_at(qq, side, d_local), q, v), atol=1e-6)
+        # rolling contact: d stays world-vertical, so the drift is d/dt (Jc(q) v) at constant v
+        jc = lambda qq: RobotState(robot).update(qq, v).foot[f"{side}_foot"]["Jc"] @ v  # noqa: E731
+        np.testing.assert_allclose(foot["contact_drift"], _fd(jc, q, v), atol=1e-5)
+    com = lambda qq: pin.centerOfMass(robot.model, data, qq)  # noqa: E731
+    np.testing.assert_allclose(state.J_com @ v, _fd(com, q, v), atol=1e-7)
+    jcom_v = lambda qq: pin.jacobianCenterOfMass(robot.model, data, qq) @ v  # noqa: E731
+    np.testing.assert_allclose(state.com_drift, _fd(jcom_v, q, v), atol=1e-5)
+    ag_v = lambda qq: pin.computeCentroidalMap(robot.model, data, qq)[3:6] @ v  # noqa: E731
+    np.testing.assert_allclose(state.momentum_drift[3:6], _fd(ag_v, q, v), atol=1e-5)
+    np.testing.assert_allclose(state.A_g @ v, state.momentum, atol=1e-10)
+
+
+def test_mass_matrix_matches_mujoco(robot):
+    """Pinocchio's M (with armature, mimic tarsus) equals MuJoCo's projected through tarsus = -knee."""
+    import mujoco
+
+    plant = HarpyPlant(PlantConfig(imu_noise=ImuNoise(0, 0, 0, 0)), robot)
+    q, _ = _random_state(robot, scale=0.0)
+    plant.reset(q)
+    model, data = plant.model, plant.data
+    full = np.zeros((model.nv, model.nv))
+    mujoco.mj_forward(model, data)
+    mujoco.mj_fullM(model, data, full)
+    T = np.zeros((model.nv, robot.model.nv))  # MuJoCo v = T @ Pinocchio v
+    T[0:3, 0:3] = data.xmat[plant._base_id].reshape(3, 3)  # world linear velocity from the local one
+    T[3:6, 3:6] = np.eye(3)
+    for name in robot.q_index:
+        T[model.joint(name).dofadr[0], robot.v_index[name]] = 1.0
+    for side in ("left", "right"):
+        T[model.joint(f"{side}_tarsus_joint").dofadr[0], robot.v_index[f"{side}_knee"]] = -1.0
+    M_pin = pin.crba(robot.model, robot.model.createData(), plant.configuration()[0])
+    M_pin = np.triu(M_pin) + np.triu(M_pin, 1).T
+    np.testing.assert_allclose(T.T @ full @ T, M_pin, atol=1e-9)
+
+
+def test_backends_agree(robot):
+    q, v = _random_state(robot)
+    _, _, ref = _solve(robot, q, v, solver="daqp")
+    for solver in ("proxsuite", "qpsolvers:proxqp"):
+        _, _, sol = _solve(robot, q, v, solver=solver)
+        assert sol.ok
+        np.testing.assert_allclose(sol.torque, ref.torque, atol=1e-3)
+        np.testing.assert_allclose(sol.forces, ref.forces, atol=1e-3)
+    with pytest.raises(ParameterError, match="unknown QP solver"):
+        WbcSolver("gurobi9000")
+
+
+def test_contact_ramp_bounds_the_normal_force(robot):
+    q, v = _random_state(robot, scale=0.0)
+    state = RobotState(robot).update(q, v)
+    config = WbcConfig()
+    refs = References(com=state.com.copy(), posture=robot.q_neutral, contact={"left": 0.1, "right": 1.0})
+    sol = WbcSolver().solve(WbcBuilder(robot, config).build(state, refs))
+    assert sol.ok
+    assert 0.1 * config.min_normal_force - 1e-6 <= sol.forces[0, 2] <= 0.1 * config.max_normal_force + 1e-6
+    refs.contact = {"left": 0.0, "right": 1.0}
+    sol = WbcSolver().solve(WbcBuilder(robot, config).build(state, refs))
+    assert sol.ok and np.all(np.abs(sol.forces[0]) < 1e-9)  # a swing foot gets no force
+
+
+def test_infeasible_qp_is_diagnosed_and_the_command_stays_safe(robot):
+    """A knee racing into its stop needs more torque to stop than the drive has: the QP is infeasible."""
+    q, v = _random_state(robot, scale=0.0)
+    q[robot.q_index["left_knee"]] = robot.model.upperPositionLimit[robot.q_index["left_knee"]] - 0.01
+    v[robot.v_index["left_knee"]] = 25.0  # rad/s, toward the stop
+    state = RobotState(robot).update(q, v)
+    problem = WbcBuilder(robot).build(state, References(com=state.com.copy()))
+    sol = WbcSolver().solve(problem)
+    assert not sol.ok
+    assert "joint_limits" in sol.diagnosis or "torque_limits" in sol.diagnosis
+    ctl = WbcController(robot, StandingReference(com=state.com.copy(), posture=robot.q_neutral.copy()))
+    meas = Measurement(t=0.0, q=q, v=v, imu_rpy=np.zeros(3), imu_gyro=np.zeros(3), foot_forces={}, thrust=np.array([2.0, 2.0]))
+    for bad in (meas, Measurement(**{**meas.__dict__, "q": np.full_like(q, np.nan)})):
+        command = ctl(bad)
+        assert np.all(np.isfinite(command.joint_torque)) and np.all(np.abs(command.joint_torque) <= 8.5)
+        assert np.all(np.isfinite(command.thrust)) and np.all((command.thrust >= 0) & (command.thrust <= 53.0))
+        assert np.all(np.isfinite(command.gimbal))
+    assert ctl.qp_failures == 2 and ctl.last_diagnosis
+
+
+class _StepReference(StandingReference):
+    """Stand, then ask for the CoM 6 cm lower at once (a crouch)."""
+
+    def __call__(self, t, state):
+        refs = super().__call__(t, state)
+        if t >= 0.2:
+            refs.com = refs.com + np.array([0.0, 0.0, -0.06])
+        return refs
+
+
+def _step_run(robot, governed: bool):
+    config = WbcConfig()
+    plant = HarpyPlant(PlantConfig(drive_mode="torque", imu_noise=ImuNoise(0, 0, 0, 0)), robot)
+    m = plant.reset()
+    state = RobotState(robot).update(m.q, m.v)
+    governor = ComGovernor.for_robot(robot, config) if governed else None
+    ctl = WbcController(robot, _StepReference(com=state.com.copy(), posture=robot.q_neutral.copy()), config,
+                        governor=governor)
+    ratios, coms = [], []
+    while m.t < 2.0:
+        m = plant.step(ctl(m))
+        if m.t >= 0.2:  # from the step on
+            f = ctl.last_solution.forces
+            ratios.append(max(max(abs(fi[0]), abs(fi[1])) / fi[2] for fi in f if fi[2] > 1.0))
+            coms.append(plant.center_of_mass()[0])
+    return np.array(ratios), np.array(coms), ctl, robot.params.contact.friction * (1 - config.friction_margin) / math.sqrt(2)
+
+
+def test_erg_keeps_the_friction_margin_that_an_ungoverned_step_breaks(robot):
+    ratios, _, _, mu_eff = _step_run(robot, governed=False)
+    assert ratios.max() >= mu_eff - 1e-6  # the ungoverned QP saturates the friction pyramid
+    ratios_g, coms_g, ctl, _ = _step_run(robot, governed=True)
+    assert ratios_g.max() <= 0.85 * mu_eff  # the governed one keeps its margin (the ERG's is 20 %)
+    assert coms_g[-1][2] - coms_g[0][2] == pytest.approx(-0.06, abs=0.015)  # and still gets there
+    assert ctl.qp_failures == 0
+
+
+def test_stand_recovers_a_2ns_push_in_mujoco():
+    result = scenarios.run("stand", {"push_ns": 2.0, "push_time": 0.5}, duration=2.5)
+    m = result.metrics
+    assert m["success"] and not m["fell"], m
+    assert m["limit_violations"] == 0 and m["max_foot_slip_m"] < 0.02
+    assert m["end_height_m"] > 0.5
+    assert np.all(np.abs(result.log.joint_cmd) <= 8.5 + 1e-9)  # torques sent within the drive's limit
