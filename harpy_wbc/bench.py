@@ -10,7 +10,7 @@ replayed through a fresh controller, timing every tick:
   posture, two point contacts with friction pyramids, torque bounds);
 * ``peers.placo.tick_us``: the same task set in placo's DynamicsSolver (same environment), per tick
   (state update, kinematics, solve);
-* ``peers.tsid.tick_us``: null unless TSID's separate environment exists (see docs/bench.md).
+* ``peers.tsid.tick_us``: null: TSID cannot share this environment (see docs/bench.md).
 
 Every figure is ``{median, p99}`` in microseconds over ``ticks`` ticks.
 """
@@ -148,7 +148,7 @@ def _placo_mapping(robot, wrapper):
     return convert
 
 
-def run_bench(ticks: int = 3000, with_tsid: bool = False, progress: bool = False) -> dict:
+def run_bench(ticks: int = 3000, progress: bool = False) -> dict:
     def say(text):
         if progress:
             print(text, file=sys.stderr, flush=True)
@@ -161,12 +161,8 @@ def run_bench(ticks: int = 3000, with_tsid: bool = False, progress: bool = False
     peer = time_wbc(states, thrusters=False)
     placo_times = time_placo(states)
     ratio = peer["tick"]["median"] / placo_times["tick"]["median"]
-    tsid = {"tick_us": None, "note": "not run (use --with-tsid)"}
-    if with_tsid:
-        from harpy_wbc.bench_tsid import time_tsid
-
-        say("timing TSID in its own environment ...")
-        tsid = time_tsid(states)
+    tsid = {"tick_us": None, "note": "not built: TSID needs its own environment (pin 4.0.0 and libtsid from "
+                                     "source), not provided yet; see docs/bench.md"}
     return {
         "ticks": ticks,
         "wbc_tick_us": full["tick"],

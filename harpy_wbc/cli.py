@@ -139,7 +139,7 @@ def _cmd_bench(args) -> int:
 
     if args.ticks < 100:
         raise ParameterError(f"--ticks must be >= 100, got {args.ticks}")
-    report = run_bench(args.ticks, with_tsid=args.with_tsid, progress=not args.json == "-")
+    report = run_bench(args.ticks, progress=args.json != "-")
     if args.json:
         _write_json(report, args.json)
         if args.json == "-":
@@ -178,8 +178,6 @@ def build_parser() -> argparse.ArgumentParser:
     bench = sub.add_parser("bench", help="time the controllers (whole-body QP tick, peers)")
     bench.add_argument("--json", metavar="FILE", help="write the figures as JSON ('-': print only JSON)")
     bench.add_argument("--ticks", type=int, default=3000, help="ticks to time (default 3000)")
-    bench.add_argument("--with-tsid", action="store_true",
-                       help="also time TSID, building its own environment in .venv-tsid when missing (minutes)")
     bench.set_defaults(func=_cmd_bench)
     return parser
 

@@ -18,6 +18,7 @@ DOCS = Path(__file__).resolve().parents[1] / "docs"
 RUNS = {
     "drop-walk": ("drop-walk", {}),
     "trot-capture": ("trot-capture", {"push_ns": 1.5}),
+    "stand": ("stand", {"push_ns": 2.0}),
 }
 
 
