@@ -10,7 +10,9 @@ replayed through a fresh controller, timing every tick:
   posture, two point contacts with friction pyramids, torque bounds);
 * ``peers.placo.tick_us``: the same task set in placo's DynamicsSolver (same environment), per tick
   (state update, kinematics, solve);
-* ``peers.tsid.tick_us``: null: TSID cannot share this environment (see docs/bench.md).
+* ``peers.tsid.tick_us``: null: TSID cannot share this environment (see docs/bench.md);
+* ``mpc_solve_us``: the LIP MPC's nonlinear form by real-time iterations; ``mpc`` has both forms,
+  the horizon and the solver plugin.
 
 Every figure is ``{median, p99}`` in microseconds over ``ticks`` ticks.
 """
@@ -148,6 +150,36 @@ def _placo_mapping(robot, wrapper):
     return convert
 
 
+def time_mpc(ticks: int) -> dict:
+    """The LIP MPC's solve time (both forms) over a reduced-model walk in place with a lateral push."""
+    from harpy_wbc.mpc.lip_mpc import LipMpc, MpcConfig
+    from harpy_wbc.reduced.lip import ThrusterLip
+
+    lip = ThrusterLip.for_robot(load_harpy())
+    out = {}
+    for form in ("qp", "nonlinear"):
+        config = MpcConfig(form=form)
+        mpc = LipMpc(lip, config)
+        s = np.array([0.0, 0.0, 0.0, 0.4])
+        foot, side, t_step, thrust, dt = np.array([0.0, -0.15]), "right", 0.0, np.zeros(2), 0.01
+        times = []
+        for _ in range(ticks):
+            plan = mpc.solve(s, foot, side, config.step_time - t_step, (0.0, 0.0), thrust)
+            times.append(plan.solve_us * 1e-6)
+            thrust = plan.thrust[0].copy()
+            s = lip.step(s, foot, dt, thrust[0], thrust[1])
+            t_step += dt
+            if t_step >= config.step_time - 1e-9:
+                foot, side, t_step = plan.footholds[0].copy(), ("left" if side == "right" else "right"), 0.0
+            if abs(s[1] - foot[1]) > 1.0:  # keep timing realistic states
+                s, foot, side, t_step = np.array([0.0, 0.0, 0.0, -0.44]), np.array([0.0, -0.15]), "right", 0.0
+                mpc.reset()
+        out[form] = {**_stats(times), "failures": mpc.failures}
+    out["horizon"] = f"{config.horizon} x {config.dt} s = {config.horizon * config.dt:.1f} s ({config.horizon * config.dt / config.step_time:.2f} steps of {config.step_time} s)"
+    out["plugin"] = config.plugin
+    return out
+
+
 def run_bench(ticks: int = 3000, progress: bool = False) -> dict:
     def say(text):
         if progress:
@@ -161,6 +193,8 @@ def run_bench(ticks: int = 3000, progress: bool = False) -> dict:
     peer = time_wbc(states, thrusters=False)
     placo_times = time_placo(states)
     ratio = peer["tick"]["median"] / placo_times["tick"]["median"]
+    say("timing the LIP MPC (QP and nonlinear forms) ...")
+    mpc = time_mpc(min(ticks, 2000))
     tsid = {"tick_us": None, "note": "not built: TSID needs its own environment (pin 4.0.0 and libtsid from "
                                      "source), not provided yet; see docs/bench.md"}
     return {
@@ -172,5 +206,6 @@ def run_bench(ticks: int = 3000, progress: bool = False) -> dict:
         "peer_breakdown_us": peer["breakdown"],
         "peers": {"placo": {"tick_us": placo_times["tick"]}, "tsid": tsid},
         "peer_ratio_placo": round(ratio, 3),
-        "mpc_solve_us": {"median": None, "p99": None},
+        "mpc_solve_us": mpc["nonlinear"],
+        "mpc": mpc,
     }

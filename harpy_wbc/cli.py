@@ -152,6 +152,10 @@ def _cmd_bench(args) -> int:
         t = peer["tick_us"]
         print(f"peer task set, {name}: " + (f"median {t['median']} us, p99 {t['p99']} us" if t else peer.get("note", "not run")))
     print(f"ratio ours / placo (median): {report['peer_ratio_placo']}")
+    mpc = report["mpc"]
+    for form in ("qp", "nonlinear"):
+        print(f"LIP MPC, {form} form: median {mpc[form]['median']} us, p99 {mpc[form]['p99']} us "
+              f"({mpc[form]['failures']} fallbacks; horizon {mpc['horizon']}, {mpc['plugin']})")
     return 0
 
 
