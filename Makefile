@@ -1,16 +1,17 @@
 # Two commands do all the set-up on a fresh machine (each creates .venv when it is missing):
 #   make demo   runs the main job (drop-walk in MuJoCo: metrics, replay, plots in out/drop-walk)
 #   make test   runs the tests
+#   make docs   builds the documentation site (strict) into site/
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 
-.PHONY: demo test urdf clean
+.PHONY: demo test docs urdf clean
 
 $(BIN)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e ".[test]"
+	$(BIN)/python -m pip install --quiet -e ".[test,docs]"
 	touch $@
 
 demo: $(BIN)/.installed
@@ -19,6 +20,9 @@ demo: $(BIN)/.installed
 
 test: $(BIN)/.installed
 	$(BIN)/python -m pytest
+
+docs: $(BIN)/.installed
+	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict
 
 urdf: $(BIN)/.installed
 	$(BIN)/python scripts/generate_urdf.py

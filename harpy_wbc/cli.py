@@ -80,6 +80,36 @@ def _parse_sets(items: list[str]) -> dict[str, str]:
     return out
 
 
+class _LiveView:
+    """Streams the run's poses to a meshcat server at about 30 frames per simulated second."""
+
+    def __init__(self):
+        from harpy_wbc.model.robot import load_harpy
+        from harpy_wbc.viz.replay import ReplayScene
+
+        with contextlib.redirect_stdout(io.StringIO()):
+            self.scene = ReplayScene(load_harpy())
+        print(f"meshcat live view: {self.scene.vis.url()}", flush=True)
+        self.next_t = 0.0
+
+    def __call__(self, measurement, plant) -> None:
+        if measurement.t >= self.next_t:
+            self.next_t = measurement.t + 1.0 / 30.0
+            self.scene.show(measurement.q, measurement.thrust,
+                            [measurement.foot_forces["left"], measurement.foot_forces["right"]])
+
+    def finish(self, result) -> None:
+        log = result.log
+        self.scene.animate(log.t, log.q, log.thrust, forces=log.foot_force)
+        print(f"the run is loaded as an animation at {self.scene.vis.url()}", flush=True)
+        if sys.stdin.isatty():
+            input("press Enter to close the viewer ")
+
+
+def _live_viewer() -> _LiveView:
+    return _LiveView()
+
+
 def _cmd_run(args) -> int:
     from harpy_wbc import scenarios
 
@@ -100,11 +130,16 @@ def _cmd_run(args) -> int:
             bar.n = int(round(100 * fraction))
             bar.refresh()
 
+    observer = None
+    if args.view:
+        observer = _live_viewer()
     try:
-        result = scenarios.run(args.name, overrides, args.duration, args.seed, progress)
+        result = scenarios.run(args.name, overrides, args.duration, args.seed, progress, observer)
     finally:
         if bar is not None:
             bar.close()
+    if args.view:
+        observer.finish(result)
     m = result.metrics
     written = []
     if args.plots:
@@ -178,6 +213,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--html", metavar="FILE", help="write a self-contained meshcat replay")
     run.add_argument("--plots", metavar="DIR", help="write the run's figures as PNG into DIR")
     run.add_argument("--quiet", action="store_true", help="no progress bar, no summary")
+    run.add_argument("--view", action="store_true", help="open a meshcat server, print its URL, show the run live")
     run.set_defaults(func=_cmd_run)
     bench = sub.add_parser("bench", help="time the controllers (whole-body QP tick, peers)")
     bench.add_argument("--json", metavar="FILE", help="write the figures as JSON ('-': print only JSON)")

@@ -1,6 +1,10 @@
 """Shared fixtures: the robot model is loaded once per test session."""
 
-import pytest
+import os
+
+os.environ.setdefault("MUJOCO_GL", "egl")  # MuJoCo's offscreen render, read when mujoco is first imported
+
+import pytest  # noqa: E402
 
 import harpy_wbc
 

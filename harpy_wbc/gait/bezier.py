@@ -12,6 +12,7 @@ from __future__ import annotations
 from math import comb
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from harpy_wbc.errors import ParameterError
 
@@ -24,7 +25,7 @@ class BezierCurve:
         duration: time the curve spans (s); ``s = t / duration``.
     """
 
-    def __init__(self, control_points, duration: float = 1.0):
+    def __init__(self, control_points: ArrayLike, duration: float = 1.0):
         points = np.asarray(control_points, dtype=float)
         if points.ndim == 1:
             points = points[:, None]
@@ -66,7 +67,7 @@ class BezierCurve:
         return self.evaluate(np.asarray(t, dtype=float) / self.duration)
 
 
-def swing_curve(start, end, height: float, duration: float = 1.0, apex: bool = False) -> BezierCurve:
+def swing_curve(start: ArrayLike, end: ArrayLike, height: float, duration: float = 1.0, apex: bool = False) -> BezierCurve:
     """The thesis's 4th-order swing curve from 5 control points.
 
     Points 1-2 are the start, 4-5 the end (so the foot leaves and lands with zero velocity), and point 3
@@ -75,7 +76,8 @@ def swing_curve(start, end, height: float, duration: float = 1.0, apex: bool = F
     raised by ``16/6 height``.
 
     Args:
-        start, end: foot positions (m), 3D.
+        start: foot position where the swing begins (m), 3D.
+        end: foot position where it lands (m), 3D.
         height: control-point offset (or apex with ``apex=True``) above the midpoint (m), >= 0.
         duration: swing time (s).
     """

@@ -12,6 +12,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from harpy_wbc.errors import ParameterError
 from harpy_wbc.kinematics.leg import LegGeometry, side_sign
@@ -54,7 +55,8 @@ class JointSaturation:
             upper[side] = np.array([hf[1], lim.hip_sagittal[1], lim.knee[1]])
         return cls(lower, upper, p.drive.max_velocity)
 
-    def __call__(self, side: str, angles, previous=None, dt: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+    def __call__(self, side: str, angles: ArrayLike, previous: ArrayLike | None = None,
+                 dt: float | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Saturated angles and a boolean mask of the joints that were clamped.
 
         Args:

@@ -22,7 +22,7 @@ def get_scenario(name: str) -> Scenario:
 
 
 def run(name: str, overrides: dict | None = None, duration: float | None = None, seed: int = 0,
-        progress=None) -> RunResult:
+        progress=None, observer=None) -> RunResult:
     """Run scenario ``name`` with ``overrides`` (key -> value or string) for ``duration`` s (default: its own)."""
     scenario = get_scenario(name)
     params = scenario.resolve(overrides)
@@ -30,7 +30,7 @@ def run(name: str, overrides: dict | None = None, duration: float | None = None,
     if not 0.0 < duration <= 600.0:
         raise ParameterError(f"duration must be in (0, 600] s, got {duration!r}")
     setup = scenario.build(params, seed)
-    return run_setup(setup, name, params, duration, seed, progress)
+    return run_setup(setup, name, params, duration, seed, progress, observer)
 
 
 __all__ = ["Key", "Scenario", "ScenarioSetup", "RunResult", "SCENARIOS", "get_scenario", "run"]

@@ -60,8 +60,9 @@ def _sanitize(command: Command, previous: Command) -> Command:
 
 
 def run_setup(setup: ScenarioSetup, scenario: str, params: dict, duration: float, seed: int,
-              progress=None) -> RunResult:
-    """Run a built set-up for ``duration`` seconds; ``progress(fraction)`` is called now and then."""
+              progress=None, observer=None) -> RunResult:
+    """Run a built set-up for ``duration`` seconds; ``progress(fraction)`` is called now and then,
+    ``observer(measurement, plant)`` after every tick (a live viewer, say)."""
     plant, controller = setup.plant, setup.controller
     dt = plant.config.control_dt
     steps = int(round(duration / dt))
@@ -100,6 +101,8 @@ def run_setup(setup: ScenarioSetup, scenario: str, params: dict, duration: float
             fall_time = measurement.t
         if fall_time is not None and measurement.t > fall_time + STOP_AFTER_FALL_S:
             break
+        if observer is not None:
+            observer(measurement, plant)
         if progress is not None and k % 100 == 0:
             progress(k / steps)
     wall = time.perf_counter() - wall_start

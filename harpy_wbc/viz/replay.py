@@ -1,9 +1,11 @@
-"""Offline meshcat replay of a run: a self-contained HTML page with the animation (playable offline).
+"""meshcat views of Harpy: the live viewer, the offline replay of a run, and single-pose pages.
 
-The robot is drawn from the URDF's visual shapes (Pinocchio's visual geometry model), posed from the
-simulator's logged configurations at ``fps`` frames per second; each fan's thrust is drawn as a bar
-along its axis, 1 cm per newton. meshcat's ``static_html()`` keeps animations set with
-``set_animation``, so the file plays without a server.
+The robot is drawn from the URDF's visual shapes (Pinocchio's visual geometry model). Overlays a
+control person wants to see: each fan's thrust as an orange bar along its axis (1 cm per newton),
+the CoM (a black ball) and its ground projection, each foot's ground reaction force as a green bar
+(1 cm per 2 N), the friction cone at each foot in contact (translucent), the capture point
+(a purple marker on the ground) and the planned footholds (yellow). meshcat's ``static_html()``
+keeps animations set with ``set_animation``, so a replay file plays without a server.
 """
 
 from __future__ import annotations
@@ -20,6 +22,24 @@ import pinocchio as pin
 from harpy_wbc.model.robot import THRUSTER_FRAMES, HarpyModel
 
 THRUST_BAR_M_PER_N = 0.01
+GRF_BAR_M_PER_N = 0.005
+COLORS = {"thrust": (1.0, 0.55, 0.0, 0.95), "com": (0.05, 0.05, 0.05, 1.0), "grf": (0.1, 0.75, 0.2, 0.9),
+          "cone": (0.1, 0.75, 0.2, 0.18), "capture": (0.55, 0.2, 0.75, 1.0), "foothold": (0.95, 0.85, 0.1, 0.9)}
+
+
+def _bar(start: np.ndarray, vector: np.ndarray) -> np.ndarray:
+    """Transform that maps meshcat's unit cylinder (along y, centred) onto the segment start -> start + vector."""
+    length = float(np.linalg.norm(vector))
+    if length < 1e-6:
+        return mt.translation_matrix(start) @ np.diag([1e-4, 1e-4, 1e-4, 1.0])
+    y = vector / length
+    x = np.cross(y, [0.0, 0.0, 1.0]) if abs(y[2]) < 0.99 else np.cross(y, [1.0, 0.0, 0.0])
+    x /= np.linalg.norm(x)
+    z = np.cross(x, y)
+    T = np.eye(4)
+    T[:3, 0], T[:3, 1], T[:3, 2] = x, y * length, z
+    T[:3, 3] = start + 0.5 * vector
+    return T
 
 
 def _material(rgba) -> mg.MeshLambertMaterial:
@@ -43,7 +63,8 @@ def _shape(geometry):
 class ReplayScene:
     """A meshcat scene of Harpy and its terrain, posed from Pinocchio configurations."""
 
-    def __init__(self, robot: HarpyModel, terrain=None, visualizer: meshcat.Visualizer | None = None):
+    def __init__(self, robot: HarpyModel, terrain=None, visualizer: meshcat.Visualizer | None = None,
+                 show_ground: bool = True):
         self.robot = robot
         self.vis = visualizer if visualizer is not None else meshcat.Visualizer()
         self.geom_model = pin.buildGeomFromUrdf(robot.model, str(robot.urdf_path), pin.GeometryType.VISUAL)
@@ -56,19 +77,30 @@ class ReplayScene:
             self.vis[path].set_object(shape, _material(obj.meshColor))
             self.offsets[path] = (self.geom_model.getGeometryId(obj.name), offset)
         for frame in THRUSTER_FRAMES:
-            self.vis[f"thrust/{frame}"].set_object(mg.Cylinder(1.0, 0.012), _material((1.0, 0.55, 0.0, 0.9)))
-        self.vis["ground"].set_object(mg.Box([20.0, 6.0, 0.01]), _material((0.85, 0.85, 0.8, 1.0)))
-        self.vis["ground"].set_transform(mt.translation_matrix([0.0, 0.0, -0.005]))
+            self.vis[f"thrust/{frame}"].set_object(mg.Cylinder(1.0, 0.012), _material(COLORS["thrust"]))
+        self.vis["overlays/com"].set_object(mg.Sphere(0.025), _material(COLORS["com"]))
+        self.vis["overlays/com_ground"].set_object(mg.Cylinder(0.003, 0.03), _material(COLORS["com"]))
+        self.vis["overlays/capture_point"].set_object(mg.Cylinder(0.004, 0.03), _material(COLORS["capture"]))
+        mu = robot.params.contact.friction
+        for side in ("left", "right"):
+            self.vis[f"overlays/grf_{side}"].set_object(mg.Cylinder(1.0, 0.008), _material(COLORS["grf"]))
+            # a cone of half-angle atan(mu), 0.12 m tall, apex at the contact point
+            self.vis[f"overlays/cone_{side}"].set_object(mg.Cylinder(0.12, radiusTop=0.12 * mu, radiusBottom=0.0),
+                                                          _material(COLORS["cone"]))
+            self.vis[f"overlays/foothold_{side}"].set_object(mg.Cylinder(0.003, 0.025), _material(COLORS["foothold"]))
+        if show_ground:
+            self.vis["ground"].set_object(mg.Box([20.0, 6.0, 0.01]), _material((0.85, 0.85, 0.8, 1.0)))
+            self.vis["ground"].set_transform(mt.translation_matrix([0.0, 0.0, -0.005]))
         if terrain is not None:
             self._terrain(terrain)
-        self.look_at([0.0, 0.0, 0.35], [1.3, -1.1, 0.75])
+        self.camera = [1.3, -1.1, 0.6]
+        self.look_from(self.camera)
 
-    def look_at(self, target, eye) -> None:
-        """Point the default camera from ``eye`` at ``target`` (world frame, m)."""
-        target, eye = np.asarray(target, float), np.asarray(eye, float)
-        self.vis["/Cameras/default"].set_transform(mt.translation_matrix(target))
-        rel = eye - target  # meshcat's camera node is y-up: world (x, y, z) is (x, z, -y) there
-        self.vis["/Cameras/default/rotated/<object>"].set_property("position", [rel[0], rel[2], -rel[1]])
+    def look_from(self, eye) -> None:
+        """Put the default camera at ``eye`` (world frame, m). meshcat's orbit controls look at the world origin."""
+        self.camera = [float(v) for v in eye]
+        # meshcat's camera node is y-up: world (x, y, z) is (x, z, -y) there
+        self.vis["/Cameras/default/rotated/<object>"].set_property("position", [self.camera[0], self.camera[2], -self.camera[1]])
 
     def _terrain(self, terrain) -> None:
         if terrain.slope_deg:
@@ -82,8 +114,9 @@ class ReplayScene:
             self.vis[f"box_{i}"].set_object(mg.Box(list(box.size)), _material((0.6, 0.45, 0.3, 1.0)))
             self.vis[f"box_{i}"].set_transform(mt.translation_matrix(list(box.center)))
 
-    def transforms(self, q: np.ndarray, thrust=(0.0, 0.0)) -> dict[str, np.ndarray]:
-        """World transform of every drawn object for configuration ``q`` and thrust (N)."""
+    def transforms(self, q: np.ndarray, thrust=(0.0, 0.0), forces=None, capture=None, footholds=None) -> dict[str, np.ndarray]:
+        """World transform of every drawn object for configuration ``q``, thrust (N), foot forces
+        (2 x 3, N, world; None hides them), the capture point (x, y) and footholds (side -> (x, y))."""
         pin.forwardKinematics(self.robot.model, self.robot.data, q)
         pin.updateFramePlacements(self.robot.model, self.robot.data)
         pin.updateGeometryPlacements(self.robot.model, self.robot.data, self.geom_model, self.geom_data)
@@ -96,21 +129,49 @@ class ReplayScene:
             bar = mt.translation_matrix([0.0, 0.0, 0.03 + 0.5 * length]) @ mt.rotation_matrix(math.pi / 2, [1, 0, 0]) \
                 @ np.diag([1.0, length, 1.0, 1.0])
             out[f"thrust/{frame}"] = placement.homogeneous @ bar
+        com = pin.centerOfMass(self.robot.model, self.robot.data, q)
+        out["overlays/com"] = mt.translation_matrix(com)
+        flat = mt.rotation_matrix(math.pi / 2, [1, 0, 0])  # meshcat cylinders along y -> along z
+        out["overlays/com_ground"] = mt.translation_matrix([com[0], com[1], 0.0015]) @ flat
+        hidden = np.diag([1e-4, 1e-4, 1e-4, 1.0])
+        out["overlays/capture_point"] = (mt.translation_matrix([capture[0], capture[1], 0.002]) @ flat
+                                         if capture is not None and np.all(np.isfinite(capture)) else hidden)
+        radius = self.robot.params.geometry.foot_radius
+        for i, side in enumerate(("left", "right")):
+            foot = self.robot.data.oMf[self.robot.frame_ids[f"{side}_foot"]].translation
+            contact = foot - np.array([0.0, 0.0, radius])
+            f = None if forces is None else np.asarray(forces[i], float)
+            if f is not None and f[2] > 2.0:
+                out[f"overlays/grf_{side}"] = _bar(contact, GRF_BAR_M_PER_N * f)
+                out[f"overlays/cone_{side}"] = mt.translation_matrix(contact + [0.0, 0.0, 0.06]) @ flat
+            else:
+                out[f"overlays/grf_{side}"] = hidden
+                out[f"overlays/cone_{side}"] = hidden
+            hold = None if footholds is None else footholds.get(side)
+            out[f"overlays/foothold_{side}"] = (mt.translation_matrix([hold[0], hold[1], 0.0015]) @ flat
+                                                if hold is not None else hidden)
         return out
 
-    def show(self, q: np.ndarray, thrust=(0.0, 0.0)) -> None:
-        for path, transform in self.transforms(q, thrust).items():
+    def show(self, q: np.ndarray, thrust=(0.0, 0.0), forces=None, capture=None, footholds=None) -> None:
+        for path, transform in self.transforms(q, thrust, forces, capture, footholds).items():
             self.vis[path].set_transform(transform)
 
-    def animate(self, times, configurations, thrusts, fps: float = 30.0) -> None:
-        """Set an animation of the logged run (times in s)."""
+    def clean_background(self) -> None:
+        """White background, no grid or axes (for pictures that are measured)."""
+        self.vis["/Background"].set_property("visible", False)
+        self.vis["/Grid"].set_property("visible", False)
+        self.vis["/Axes"].set_property("visible", False)
+
+    def animate(self, times, configurations, thrusts, fps: float = 30.0, forces=None, captures=None) -> None:
+        """Set an animation of the logged run (times in s; forces n x 2 x 3; captures n x 2 world points)."""
         anim = meshcat.animation.Animation(default_framerate=fps)
         times = np.asarray(times)
         n_frames = max(1, int(math.floor((times[-1] - times[0]) * fps)) + 1)
         for k in range(n_frames):
             i = min(int(np.searchsorted(times, times[0] + k / fps)), len(times) - 1)
             with anim.at_frame(self.vis, k) as frame:
-                for path, transform in self.transforms(configurations[i], thrusts[i]).items():
+                extra = (None if forces is None else forces[i], None if captures is None else captures[i])
+                for path, transform in self.transforms(configurations[i], thrusts[i], *extra).items():
                     frame[path].set_transform(transform)
         self.show(configurations[0], thrusts[0])
         self.vis.set_animation(anim, play=True, repetitions=1)
@@ -121,8 +182,46 @@ def write_replay(result, path: str | Path, fps: float = 30.0) -> Path:
     plant = result.setup.plant
     scene = ReplayScene(plant.robot, plant.config.terrain)
     log = result.log
-    scene.animate(log.t, log.q, log.thrust, fps)
+    captures = None
+    if log.has("capture") and np.any(np.isfinite(log.capture)):
+        captures = log.com[:, :2] + np.nan_to_num(log.capture)  # the capture offsets are from the CoM
+    scene.animate(log.t, log.q, log.thrust, fps, forces=log.foot_force, captures=captures)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(scene.vis.static_html())
     return path
+
+
+def pose_page(robot: HarpyModel, q: np.ndarray, path: str | Path, thrust=(0.0, 0.0), forces=None, eye=None,
+              clean: bool = True) -> Path:
+    """A self-contained page of one pose (for visual checks): white background, no ground by default."""
+    scene = ReplayScene(robot, show_ground=not clean)
+    if clean:
+        scene.clean_background()
+    if eye is not None:
+        scene.look_from(eye)
+    scene.show(q, thrust, forces)
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(scene.vis.static_html())
+    return path
+
+
+def project(points, eye, width: int, height: int, fov_deg: float = 75.0) -> np.ndarray:
+    """Pixel coordinates (u right, v down) of world ``points`` seen by meshcat's default camera.
+
+    meshcat's camera is a three.js perspective camera with a 75 deg vertical field of view, at
+    ``eye``, looking at the world origin with world z up (checked against screenshots in the tests).
+    """
+    eye = np.asarray(eye, float)
+    f = -eye
+    f /= np.linalg.norm(f)
+    r = np.cross(f, [0.0, 0.0, 1.0])
+    r /= np.linalg.norm(r)
+    u = np.cross(r, f)
+    d = np.atleast_2d(points) - eye
+    xc, yc, zc = d @ r, d @ u, d @ f
+    t = math.tan(math.radians(fov_deg) / 2)
+    x_ndc = xc / zc / (t * width / height)
+    y_ndc = yc / zc / t
+    return np.column_stack([(x_ndc + 1) / 2 * width, (1 - y_ndc) / 2 * height])

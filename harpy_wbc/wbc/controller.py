@@ -14,6 +14,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from time import perf_counter
+from typing import Callable
 
 import numpy as np
 
@@ -51,8 +52,9 @@ class WbcController:
         governor: optional ERG that filters the references (``governor(t, state, refs) -> refs``).
     """
 
-    def __init__(self, robot: HarpyModel, reference, config: WbcConfig | None = None, solver: str = "daqp",
-                 governor=None):
+    def __init__(self, robot: HarpyModel, reference: Callable[[float, RobotState], References],
+                 config: WbcConfig | None = None, solver: str = "daqp",
+                 governor: Callable[[float, RobotState, References], References] | None = None):
         self.robot = robot
         self.config = config or WbcConfig()
         self.reference = reference

@@ -1,0 +1,48 @@
+site_name: harpy_wbc
+site_description: Optimization-based whole-body control for Harpy, a thruster-assisted biped
+docs_dir: docs
+site_dir: site
+strict: true
+theme:
+  name: material
+  features:
+    - navigation.sections
+    - content.code.copy
+markdown_extensions:
+  - admonition
+  - tables
+  - toc:
+      permalink: true
+plugins:
+  - search
+  - mkdocstrings:
+      handlers:
+        python:
+          paths: [.]
+          options:
+            docstring_style: google
+            show_source: false
+            show_root_heading: true
+            heading_level: 2
+            members_order: source
+            show_signature_annotations: true
+            separate_signature: true
+nav:
+  - Home: index.md
+  - Install: install.md
+  - First replay: quickstart.md
+  - Concepts:
+      - The robot model: robot_model.md
+      - Kinematics: kinematics.md
+      - Gait, estimation, capture point: gait.md
+      - The simulated plant: plant.md
+      - The whole-body QP and the ERG: wbc.md
+      - The thruster-augmented LIP and its MPC: mpc.md
+      - Visual checks: visual.md
+  - Scenarios:
+      - drop-walk: scenarios/drop-walk.md
+      - trot-capture: scenarios/trot-capture.md
+      - stand: scenarios/stand.md
+  - Command line and metrics: cli.md
+  - Benchmarks: bench.md
+  - API reference: api.md
