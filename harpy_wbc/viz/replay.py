@@ -173,7 +173,8 @@ class ReplayScene:
                 extra = (None if forces is None else forces[i], None if captures is None else captures[i])
                 for path, transform in self.transforms(configurations[i], thrusts[i], *extra).items():
                     frame[path].set_transform(transform)
-        self.show(configurations[0], thrusts[0])
+        self.show(configurations[0], thrusts[0], None if forces is None else forces[0],
+                  None if captures is None else captures[0])
         self.vis.set_animation(anim, play=True, repetitions=1)
 
 
