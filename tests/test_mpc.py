@@ -145,3 +145,20 @@ def test_bad_configuration_is_refused():
         MpcConfig(plugin="gurobi")
     with pytest.raises(ParameterError, match="stance_side"):
         LipMpc(LIP).solve([0, 0, 0, 0], [0, 0], "middle", 0.2)
+
+
+def test_plan_feeds_the_layers_below(robot):
+    from harpy_wbc.wbc.problem import WbcBuilder
+    from harpy_wbc.wbc.solve import WbcSolver
+    from harpy_wbc.wbc.state import RobotState
+
+    mpc = LipMpc(ThrusterLip.for_robot(robot))
+    plan = mpc.solve([0.0, 0.0, 0.1, 0.0], [0.0, -0.15], "right", 0.2, (0.1, 0.0), (2.0, 2.0))
+    assert plan.ok
+    state = RobotState(robot).update(robot.q_neutral, np.zeros(robot.model.nv))
+    refs = plan.references(state.com[2], posture=robot.q_neutral)
+    refs.thrust_prev = np.array([[0.0, 2.0], [0.0, 2.0]])
+    solution = WbcSolver().solve(WbcBuilder(robot).build(state, refs))  # the whole-body QP takes it
+    assert solution.ok
+    offset = plan.foot_offset([0.0, 0.15])  # the baseline's capture offset for the left foot
+    np.testing.assert_allclose(offset, plan.footholds[0] - [0.0, 0.15])

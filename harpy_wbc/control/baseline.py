@@ -134,6 +134,7 @@ class ThesisBaselineController:
         self._landing_offset = {s: np.zeros(2) for s in SIDES}
         self._last_cmd: dict[str, np.ndarray | None] = {s: None for s in SIDES}
         self.ik_failures = 0
+        self.imu_dropouts = 0
         self.log = {"pitch": 0.0, "roll": 0.0, "capture_x": 0.0, "capture_y": 0.0, "thrust_cmd": np.zeros(2)}
 
     def nominal_foot(self, side: str, x: float = 0.0) -> np.ndarray:
@@ -179,8 +180,14 @@ class ThesisBaselineController:
 
     def __call__(self, m: Measurement) -> Command:
         cfg = self.config
-        roll, pitch, _ = self.imu_filter(m.imu_rpy)
-        roll_rate, pitch_rate, _ = self.gyro_filter(m.imu_gyro)
+        rpy, gyro = np.asarray(m.imu_rpy, float), np.asarray(m.imu_gyro, float)
+        if not (np.all(np.isfinite(rpy)) and np.all(np.isfinite(gyro))):
+            # a dropped IMU sample: hold the filters' last output rather than feed NaN through the chain
+            self.imu_dropouts += 1
+            rpy = self.imu_filter.average.state if self.imu_filter.average.state is not None else np.zeros(3)
+            gyro = self.gyro_filter.average.state if self.gyro_filter.average.state is not None else np.zeros(3)
+        roll, pitch, _ = self.imu_filter(rpy)
+        roll_rate, pitch_rate, _ = self.gyro_filter(gyro)
         capture = self._capture_offset(m, roll, pitch, roll_rate, pitch_rate)
         tilt = tilt_matrix(roll, pitch) if cfg.level_frame else None
         started = m.t >= cfg.gait.t_start

@@ -104,6 +104,21 @@ class MpcPlan:
         """The next sample's CoM position and velocity as 3-vectors at ``height`` (for the whole-body QP)."""
         return np.array([self.com[0, 0], self.com[0, 1], height]), np.array([self.com_velocity[0, 0], self.com_velocity[0, 1], 0.0])
 
+    def references(self, height: float, posture=None, contact=None):
+        """The plan as the whole-body QP's :class:`~harpy_wbc.wbc.problem.References` (CoM, thrust now)."""
+        from harpy_wbc.wbc.problem import References
+
+        com, velocity = self.com_reference(height)
+        refs = References(com=com, com_velocity=velocity, posture=posture)
+        if contact is not None:
+            refs.contact = contact
+        return refs
+
+    def foot_offset(self, hip_xy) -> np.ndarray:
+        """The next foothold relative to a hip's ground point (m): what the baseline controller's swing
+        retargeting takes as its capture offset."""
+        return self.footholds[0] - np.asarray(hip_xy, float)
+
 
 class LipMpc:
     """The MPC. Call :meth:`solve` each tick with the measured state.
