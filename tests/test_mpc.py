@@ -162,3 +162,12 @@ def test_plan_feeds_the_layers_below(robot):
     assert solution.ok
     offset = plan.foot_offset([0.0, 0.15])  # the baseline's capture offset for the left foot
     np.testing.assert_allclose(offset, plan.footholds[0] - [0.0, 0.15])
+
+
+def test_thrust_above_weight_never_makes_nan_plans():
+    """A measured thrust that would lift the robot is scaled into the model's domain (g_eff > 0)."""
+    for form in ("qp", "nonlinear"):
+        mpc = LipMpc(LIP, MpcConfig(form=form))
+        plan = mpc.solve([0.0, 0.0, 0.0, 0.2], [0.0, -0.15], "right", 0.2, (0.0, 0.0), (40.0, 30.0))
+        assert np.all(np.isfinite(plan.thrust)) and np.all(np.isfinite(plan.footholds))
+        assert plan.thrust.sum(axis=1).max() <= LIP.mass * LIP.g - 5.0 + 1e-6 or not plan.ok

@@ -356,6 +356,14 @@ class LipMpc:
             z_bar[2 * n:2 * n + N] = f_now[0]
             z_bar[2 * n + N:] = f_now[1]
         top = lip.mass * lip.g - c.min_normal_force
+        # keep the linearization point where the model is defined (the feet keep pushing: g_eff > 0)
+        z_bar = z_bar.copy()
+        total = z_bar[2 * n:2 * n + N] + z_bar[2 * n + N:]
+        scale = np.where(total > top, top / np.maximum(total, 1e-9), 1.0)
+        z_bar[2 * n:2 * n + N] *= scale
+        z_bar[2 * n + N:] *= scale
+        if f_now.sum() > top:
+            f_now = f_now * (top / f_now.sum())
         if c.form == "qp":  # the thrust-gravity coupling held: the collective is the linearization's
             held = np.minimum(z_bar[2 * n:2 * n + N] + z_bar[2 * n + N:], top)
             held_hi = held
