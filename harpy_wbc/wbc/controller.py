@@ -5,8 +5,8 @@ reference source such as :class:`StandingReference`, optionally through the ERG 
 QP, solve it. A failed solve never raises and never sends NaN: it is counted in ``qp_failures``, the solver's
 diagnosis (the constraint set that could not be met) is kept in ``last_diagnosis``, and the QP is
 solved again with the joint-range acceleration bounds relaxed (torque, thrust and friction limits
-still hold). If that fails too, the controller repeats its last good command, clipped to the limits
-(zero torque and the present thrust if it never had one).
+still hold). If that fails too, the controller repeats its last good torques, clipped to the limits,
+and holds the fans at no more than the thrust they make now (zero torque if it never had a good solve).
 """
 
 from __future__ import annotations
@@ -104,9 +104,12 @@ class WbcController:
                               gimbal=solution.gimbal.copy())
             self._last_command = command
         else:
+            # hold: the last good torques, and the fans at the thrust they make now (never spin them up
+            # blindly: the lag would keep pushing long after the failure)
             last = self._last_command
+            safe_thrust = np.clip(np.nan_to_num(magnitude), 0.0, self.max_thrust)
             command = Command(joint_torque=np.zeros(6) if last is None else np.clip(last.joint_torque, -self.tau_max, self.tau_max),
-                              thrust=np.clip(magnitude, 0.0, self.max_thrust) if last is None else last.thrust.copy(),
+                              thrust=safe_thrust if last is None else np.minimum(last.thrust, safe_thrust),
                               gimbal=self._gimbal.copy())
         self._gimbal = command.gimbal.copy()
         t5 = perf_counter()

@@ -103,6 +103,7 @@ class WbcConfig:
     joint_limit_horizon: float = 0.02
     use_gimbal: bool = True
     use_thrusters: bool = True
+    max_thrust_fraction: float = 1.0  # in contact, the fans may carry at most this fraction of the weight
 
     def __post_init__(self):
         if not 0.0 <= self.friction_margin < 1.0:
@@ -216,7 +217,7 @@ class WbcBuilder:
         self._chord_cos = np.array([math.cos(half) for _, half in self.chords])
         # fixed sizes, allocated once: G = [A; C] and its bounds, so a dense solver gets one matrix
         self.n_eq = 8
-        self.n_in = 6 + 2 * 5 + 2 * (2 + len(self.chords) + 1) + 2
+        self.n_in = 6 + 2 * 5 + 2 * (2 + len(self.chords) + 1) + 2 + 1
         L = self.layout
         m_rows = self.n_eq + self.n_in
         self.G = np.zeros((m_rows, self.n))
@@ -256,6 +257,10 @@ class WbcBuilder:
         self.rows["spring_stops"] = slice(r, r + 2)
         for k, vi in enumerate(self.spring_v):
             self.G[r + k, vi] = 1.0
+        r += 2
+        self.rows["thrust_share"] = slice(r, r + 1)  # sum of t_z <= fraction m g while a foot is down
+        self.G[r, L.thrust(0).start + 1] = 1.0
+        self.G[r, L.thrust(1).start + 1] = 1.0
         self.eq_rows = {"dynamics": slice(0, 8)}
         self.in_rows = {name: slice(sl.start - self.n_eq, sl.stop - self.n_eq) for name, sl in self.rows.items()
                         if name != "dynamics"}
@@ -363,6 +368,11 @@ class WbcBuilder:
             glo[sr + k] = 0.0 if on_stop else -BIG
             lb[L.stop(k)] = 0.0
             ub[L.stop(k)] = BIG if on_stop else 0.0
+
+        share = rows["thrust_share"].start
+        # the fans cannot spin down faster than their lag: never ask for less than they can reach
+        cap = max(cfg.max_thrust_fraction * self.mass * 9.81, beta * float(mags.sum()) * 1.0001)
+        gup[share] = cap if active else BIG
 
         # ---- joint limits through acceleration bounds
         h = cfg.joint_limit_horizon
