@@ -11,6 +11,8 @@ import math
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
+import numpy as np
+
 from harpy_wbc.errors import ParameterError
 from harpy_wbc.sim.plant import HarpyPlant
 from harpy_wbc.types import Command, Measurement
@@ -133,3 +135,20 @@ class Scenario:
             key = self.key(name)
             params[name] = key.parse(value) if isinstance(value, str) else key.check(value)
         return params
+
+
+def push_keys(push_ns: float, push_time: float, direction_deg: float) -> tuple[Key, ...]:
+    """The keys of a push on the base, with the scenario's defaults."""
+    return (
+        Key("push_ns", push_ns, "impulse on the base (N s)", 0.0, 10.0),
+        Key("push_time", push_time, "time of the push (s)", 0.0, 60.0),
+        Key("push_direction_deg", direction_deg, "direction of the push in the ground plane (deg, 0 forward, 90 left)",
+            -180.0, 180.0),
+    )
+
+
+def apply_push(plant: HarpyPlant, params: dict) -> None:
+    """Schedule the push the ``push_*`` keys describe (nothing for a zero impulse)."""
+    if params["push_ns"] > 0:
+        angle = math.radians(params["push_direction_deg"])
+        plant.add_impulse(params["push_time"], params["push_ns"] * np.array([math.cos(angle), math.sin(angle), 0.0]))

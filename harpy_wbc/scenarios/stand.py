@@ -9,12 +9,10 @@ momentum they leave behind, so the fans' gimballed thrust carries the rest.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from harpy_wbc.model.robot import load_harpy
-from harpy_wbc.scenarios.base import Key, Scenario, ScenarioSetup
+from harpy_wbc.scenarios.base import Key, Scenario, ScenarioSetup, apply_push, push_keys
 from harpy_wbc.sim.imu import ImuNoise
 from harpy_wbc.sim.plant import HarpyPlant, PlantConfig
 from harpy_wbc.wbc.controller import StandingReference, WbcController
@@ -37,9 +35,7 @@ def build_stand(params: dict, seed: int) -> ScenarioSetup:
 
         governor = ComGovernor.for_robot(robot, config)
     controller = WbcController(robot, reference, config, solver=params["solver"], governor=governor)
-    angle = math.radians(params["push_direction_deg"])
-    if params["push_ns"] > 0:
-        plant.add_impulse(params["push_time"], params["push_ns"] * np.array([math.cos(angle), math.sin(angle), 0.0]))
+    apply_push(plant, params)
     nominal = float(robot.q_neutral[2])
 
     def extra(log) -> dict:
@@ -62,9 +58,7 @@ STAND = Scenario(
     name="stand",
     summary="torque-controlled standing under the whole-body QP, a push, thrust helping where feet cannot",
     keys=(
-        Key("push_ns", 1.0, "impulse on the base (N s)", 0.0, 10.0),
-        Key("push_time", 1.0, "time of the push (s)", 0.0, 60.0),
-        Key("push_direction_deg", 0.0, "direction of the push (deg, 0 forward, 90 left)", -180.0, 180.0),
+        *push_keys(1.0, 1.0, 0.0),
         Key("gimbal", True, "let the QP tilt the fans (pitch gimbal, +/-0.5 rad)"),
         Key("governor", True, "the ERG governor filters the CoM reference"),
         Key("friction_margin", 0.1, "fraction of the friction cone kept in reserve", 0.0, 0.9),

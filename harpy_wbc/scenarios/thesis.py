@@ -9,7 +9,6 @@
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 
@@ -17,7 +16,7 @@ from harpy_wbc.control.baseline import BaselineConfig, ThesisBaselineController
 from harpy_wbc.gait.schedule import GaitSchedule
 from harpy_wbc.kinematics.leg import SIDES, leg_ik
 from harpy_wbc.model.robot import load_harpy
-from harpy_wbc.scenarios.base import Key, Scenario, ScenarioSetup
+from harpy_wbc.scenarios.base import Key, Scenario, ScenarioSetup, apply_push, push_keys
 from harpy_wbc.sim.imu import ImuNoise
 from harpy_wbc.sim.plant import HarpyPlant, PlantConfig
 
@@ -89,10 +88,7 @@ def build_trot_capture(params: dict, seed: int) -> ScenarioSetup:
     gait = GaitSchedule(period=params["period"], duty_factor=params["duty_factor"], step_length=0.0,
                         step_height=params["step_height"], t_start=0.1, name="trot-in-place")
     plant, controller = _setup(params, seed, gait, _standing_height(params) + 0.005)
-    angle = math.radians(params["push_direction_deg"])
-    impulse = params["push_ns"] * np.array([math.cos(angle), math.sin(angle), 0.0])
-    if params["push_ns"] > 0:
-        plant.add_impulse(params["push_time"], impulse)
+    apply_push(plant, params)
 
     def extra(log) -> dict:
         after = log.t >= params["push_time"]
@@ -138,9 +134,7 @@ TROT_CAPTURE = Scenario(
     summary="thesis rig experiment: trot in place, a push, the capture point moving the footholds",
     keys=_COMMON + (
         _capture_key("velocity"),
-        Key("push_ns", 0.5, "impulse on the base (N s)", 0.0, 10.0),
-        Key("push_time", 2.0, "time of the push (s)", 0.0, 60.0),
-        Key("push_direction_deg", 90.0, "direction of the push in the ground plane (deg, 0 forward, 90 left)", -180.0, 180.0),
+        *push_keys(0.5, 2.0, 90.0),
         Key("period", 0.5, "gait cycle (s)", 0.3, 2.0),
         Key("duty_factor", 0.5, "fraction of the cycle each foot stands", 0.3, 0.9),
     ),
