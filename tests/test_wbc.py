@@ -239,3 +239,16 @@ def test_stand_recovers_a_2ns_push_in_mujoco():
     assert m["limit_violations"] == 0 and m["max_foot_slip_m"] < 0.02
     assert m["end_height_m"] > 0.5
     assert np.all(np.abs(result.log.joint_cmd) <= 8.5 + 1e-9)  # torques sent within the drive's limit
+
+
+def test_a_thrust_plan_is_tracked(robot):
+    """With a thrust plan (the MPC's), the QP's thrust moves toward it; without one, it stays near zero."""
+    state = RobotState(robot).update(robot.q_neutral, np.zeros(robot.model.nv))
+    prev = np.array([[0.0, 10.0], [0.0, 10.0]])
+    base = References(com=state.com.copy(), posture=robot.q_neutral, thrust_prev=prev)
+    free = WbcSolver().solve(WbcBuilder(robot).build(state, base))
+    planned = References(com=state.com.copy(), posture=robot.q_neutral, thrust_prev=prev,
+                         thrust_ref=np.array([[0.0, 12.0], [0.0, 12.0]]))
+    tracked = WbcSolver().solve(WbcBuilder(robot).build(state, planned))
+    assert free.ok and tracked.ok
+    assert np.all(tracked.thrust[:, 1] > free.thrust[:, 1] + 0.05)

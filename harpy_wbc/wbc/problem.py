@@ -84,7 +84,7 @@ class WbcConfig:
     dt: float = 0.002
     weights: dict = field(default_factory=lambda: {
         "contact": 1e4, "com": 100.0, "torso": 30.0, "swing": 100.0, "posture": 0.3, "angular_momentum": 0.3,
-        "thrust_effort": 5e-2, "thrust_smoothness": 1e-2, "force_regularization": 1e-4,
+        "thrust_effort": 5e-2, "thrust_smoothness": 1e-2, "thrust_tracking": 1.0, "force_regularization": 1e-4,
         "acceleration_regularization": 1e-6})
     com_kp: float = 60.0
     com_kd: float = 15.0
@@ -127,6 +127,7 @@ class References:
         contact: per side, contact weight alpha in [0, 1] (0 = swing foot, 1 = full contact).
         contact_rotation: per side, rotation of the contact frame (z = ground normal); None: flat ground.
         thrust_prev: per thruster, the (t_x, t_z) thrust acting now (N).
+        thrust_ref: per thruster, a (t_x, t_z) thrust plan to track (the MPC's), or None.
     """
 
     com: np.ndarray
@@ -139,6 +140,7 @@ class References:
     contact: dict = field(default_factory=lambda: {"left": 1.0, "right": 1.0})
     contact_rotation: dict | None = None
     thrust_prev: np.ndarray = field(default_factory=lambda: np.zeros((2, 2)))
+    thrust_ref: np.ndarray | None = None
 
 
 @dataclass
@@ -207,7 +209,10 @@ class WbcBuilder:
         self.gimbal = th.gimbal_range if self.config.use_gimbal else 0.0
         tau = th.time_constant
         dt = self.config.dt
-        self.beta = (tau / dt) * (1.0 - math.exp(-dt / tau)) if tau > 0 else 0.0  # mean lag factor over a tick
+        # the fans' first-order lag over one tick with a constant command: T_next = beta T_now + (1 - beta) T_cmd.
+        # T_next is what the fan makes at the end of the tick, which is what the next measurement reads
+        # (using the tick's mean instead lets a cap ratchet up: the end value overshoots the mean)
+        self.beta = math.exp(-dt / tau) if tau > 0 else 0.0
         self.mu_eff = p.contact.friction * (1.0 - self.config.friction_margin) / math.sqrt(2.0)
         self.mass = robot.mass
         # thrust magnitude chords: angles -gamma .. gamma in 4 segments (1 segment without gimbal)
@@ -429,6 +434,11 @@ class WbcBuilder:
         g = self._g
         g[:nv] = -(Kr.T @ kr)
         g[20:24] = -w["thrust_smoothness"] * prev.reshape(4)
+        if refs.thrust_ref is not None and w.get("thrust_tracking", 0.0) > 0:
+            wt = w["thrust_tracking"]
+            H[np.arange(20, 24), np.arange(20, 24)] += wt
+            g[20:24] -= wt * np.asarray(refs.thrust_ref, dtype=float).reshape(4)
+            tasks["thrust_tracking"] = (None, wt)
         tasks["thrust_effort"] = (None, w["thrust_effort"])
         tasks["thrust_smoothness"] = (None, w["thrust_smoothness"])
         tasks["force_regularization"] = (None, w["force_regularization"])
