@@ -252,3 +252,17 @@ def test_a_thrust_plan_is_tracked(robot):
     tracked = WbcSolver().solve(WbcBuilder(robot).build(state, planned))
     assert free.ok and tracked.ok
     assert np.all(tracked.thrust[:, 1] > free.thrust[:, 1] + 0.05)
+
+
+def test_thrust_share_cap_holds_and_respects_the_lag(robot):
+    state = RobotState(robot).update(robot.q_neutral, np.zeros(robot.model.nv))
+    builder = WbcBuilder(robot, WbcConfig(max_thrust_fraction=0.3))
+    cap = 0.3 * robot.mass * 9.81
+    want = np.array([[0.0, 30.0], [0.0, 30.0]])
+    for prev in (0.0, 5.0, 20.0):
+        refs = References(com=state.com.copy(), posture=robot.q_neutral, thrust_prev=np.array([[0.0, prev], [0.0, prev]]),
+                          thrust_ref=want)
+        sol = WbcSolver().solve(builder.build(state, refs))
+        assert sol.ok
+        floor = builder.beta * 2 * prev  # the fans cannot spin down faster (vertical previous thrust)
+        assert sol.thrust[:, 1].sum() <= max(cap, floor) * 1.001 + 1e-6

@@ -67,6 +67,7 @@ class MpcConfig:
     thrust_rate: float = 300.0  # N/s
     control_dt: float = 0.01  # s: how often the plan is re-solved (bounds the first thrust change)
     min_normal_force: float = 5.0  # N, the feet keep at least this (no flight)
+    max_collective_fraction: float = 1.0  # the fans may carry at most this fraction of the weight
     budget_s: float = 0.01
 
     def __post_init__(self):
@@ -355,7 +356,7 @@ class LipMpc:
             z_bar[1:2 * n:2] = s0[1] + widths
             z_bar[2 * n:2 * n + N] = f_now[0]
             z_bar[2 * n + N:] = f_now[1]
-        top = lip.mass * lip.g - c.min_normal_force
+        top = min(lip.mass * lip.g - c.min_normal_force, c.max_collective_fraction * lip.mass * lip.g)
         # keep the linearization point where the model is defined (the feet keep pushing: g_eff > 0)
         z_bar = z_bar.copy()
         total = z_bar[2 * n:2 * n + N] + z_bar[2 * n + N:]

@@ -376,7 +376,15 @@ class WbcBuilder:
 
         share = rows["thrust_share"].start
         # the fans cannot spin down faster than their lag: never ask for less than they can reach
-        cap = max(cfg.max_thrust_fraction * self.mass * 9.81, beta * float(mags.sum()) * 1.0001)
+        # (the smallest vertical part the lower-bound rows allow: along the previous direction at angle th,
+        # u . t >= beta |T_prev| inside the gimbal cone gives t_z >= beta |T_prev| / (|sin th| tan g + cos th))
+        tan_g = math.tan(self.gimbal)
+        floor = 0.0
+        for j in range(2):
+            if mags[j] > 1e-6:
+                sin_th, cos_th = abs(prev[j, 0]) / mags[j], prev[j, 1] / mags[j]
+                floor += beta * mags[j] / max(sin_th * tan_g + cos_th, 1e-6)
+        cap = max(cfg.max_thrust_fraction * self.mass * 9.81, floor * 1.0001 + 1e-9)
         gup[share] = cap if active else BIG
 
         # ---- joint limits through acceleration bounds
