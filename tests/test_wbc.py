@@ -266,3 +266,15 @@ def test_thrust_share_cap_holds_and_respects_the_lag(robot):
         assert sol.ok
         floor = builder.beta * 2 * prev  # the fans cannot spin down faster (vertical previous thrust)
         assert sol.thrust[:, 1].sum() <= max(cap, floor) * 1.001 + 1e-6
+
+
+def test_a_foot_in_the_air_stays_on_its_spring_stop(robot):
+    """The stop force may hold the swing foot's spring on its preload stop, never push it off it."""
+    state = RobotState(robot).update(robot.q_neutral, np.zeros(robot.model.nv))
+    foot = state.foot["right_foot"]["position"]
+    refs = References(com=state.com.copy(), posture=robot.q_neutral, contact={"left": 1.0, "right": 0.0},
+                      swing={"right": (foot + np.array([0.0, 0.0, 0.05]), np.zeros(3), np.zeros(3))})
+    sol = WbcSolver().solve(WbcBuilder(robot).build(state, refs))
+    assert sol.ok
+    assert abs(sol.dv[robot.v_index["right_ankle_spring"]]) < 1e-6
+    assert sol.stop_forces[1] >= -1e-9

@@ -371,6 +371,9 @@ class WbcBuilder:
         for k in range(2):
             on_stop = s.q[self.spring_q[k]] < SPRING_STOP_TOLERANCE
             glo[sr + k] = 0.0 if on_stop else -BIG
+            # a foot in the air stays on its stop (the preload holds it there): s_ddot = 0. Otherwise the
+            # stop force, free in the QP, would work as an actuator lifting the foot toward the ankle.
+            gup[sr + k] = 0.0 if (on_stop and k not in active) else BIG
             lb[L.stop(k)] = 0.0
             ub[L.stop(k)] = BIG if on_stop else 0.0
 
