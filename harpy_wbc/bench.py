@@ -10,7 +10,8 @@ replayed through a fresh controller, timing every tick:
   posture, two point contacts with friction pyramids, torque bounds);
 * ``peers.placo.tick_us``: the same task set in placo's DynamicsSolver (same environment), per tick
   (state update, kinematics, solve);
-* ``peers.tsid.tick_us``: null: TSID cannot share this environment (see docs/bench.md);
+* ``peers.tsid.tick_us``: with ``--with-tsid``, the same task set in TSID, in its own environment
+  (``.venv-tsid``, built on request: see :mod:`harpy_wbc.bench_tsid`); null otherwise;
 * ``mpc_solve_us``: the LIP MPC's nonlinear form by real-time iterations; ``mpc`` has both forms,
   the horizon and the solver plugin.
 
@@ -180,7 +181,7 @@ def time_mpc(ticks: int) -> dict:
     return out
 
 
-def run_bench(ticks: int = 3000, progress: bool = False) -> dict:
+def run_bench(ticks: int = 3000, progress: bool = False, with_tsid: bool = False) -> dict:
     def say(text):
         if progress:
             print(text, file=sys.stderr, flush=True)
@@ -193,10 +194,18 @@ def run_bench(ticks: int = 3000, progress: bool = False) -> dict:
     peer = time_wbc(states, thrusters=False)
     placo_times = time_placo(states)
     ratio = peer["tick"]["median"] / placo_times["tick"]["median"]
+    ratios = {"placo": round(ratio, 3)}
     say("timing the LIP MPC (QP and nonlinear forms) ...")
     mpc = time_mpc(min(ticks, 2000))
-    tsid = {"tick_us": None, "note": "not built: TSID needs its own environment (pin 4.0.0 and libtsid from "
-                                     "source), not provided yet; see docs/bench.md"}
+    if with_tsid:
+        from harpy_wbc.bench_tsid import time_tsid
+
+        say("timing TSID in its own environment (.venv-tsid; built when missing) ...")
+        tsid = time_tsid(states, load_harpy(), say)
+    else:
+        tsid = {"tick_us": None, "note": "not run: TSID needs its own environment; use --with-tsid"}
+    if tsid.get("tick_us"):
+        ratios["tsid"] = round(peer["tick"]["median"] / tsid["tick_us"]["median"], 3)
     return {
         "ticks": ticks,
         "wbc_tick_us": full["tick"],
@@ -206,6 +215,7 @@ def run_bench(ticks: int = 3000, progress: bool = False) -> dict:
         "peer_breakdown_us": peer["breakdown"],
         "peers": {"placo": {"tick_us": placo_times["tick"]}, "tsid": tsid},
         "peer_ratio_placo": round(ratio, 3),
+        "peer_ratios": ratios,
         "mpc_solve_us": mpc["nonlinear"],
         "mpc": mpc,
     }

@@ -174,7 +174,7 @@ def _cmd_bench(args) -> int:
 
     if args.ticks < 100:
         raise ParameterError(f"--ticks must be >= 100, got {args.ticks}")
-    report = run_bench(args.ticks, progress=args.json != "-")
+    report = run_bench(args.ticks, progress=args.json != "-", with_tsid=args.with_tsid)
     if args.json:
         _write_json(report, args.json)
         if args.json == "-":
@@ -186,7 +186,7 @@ def _cmd_bench(args) -> int:
     for name, peer in report["peers"].items():
         t = peer["tick_us"]
         print(f"peer task set, {name}: " + (f"median {t['median']} us, p99 {t['p99']} us" if t else peer.get("note", "not run")))
-    print(f"ratio ours / placo (median): {report['peer_ratio_placo']}")
+    print("ratio ours / peer (median): " + ", ".join(f"{k} {v}" for k, v in report["peer_ratios"].items()))
     mpc = report["mpc"]
     for form in ("qp", "nonlinear"):
         print(f"LIP MPC, {form} form: median {mpc[form]['median']} us, p99 {mpc[form]['p99']} us "
@@ -218,6 +218,8 @@ def build_parser() -> argparse.ArgumentParser:
     bench = sub.add_parser("bench", help="time the controllers (whole-body QP tick, peers)")
     bench.add_argument("--json", metavar="FILE", help="write the figures as JSON ('-': print only JSON)")
     bench.add_argument("--ticks", type=int, default=3000, help="ticks to time (default 3000)")
+    bench.add_argument("--with-tsid", action="store_true",
+                       help="also time TSID, building its own environment in .venv-tsid when missing (minutes)")
     bench.set_defaults(func=_cmd_bench)
     return parser
 
