@@ -18,9 +18,11 @@ actuated rows give :math:`\tau(x)`.
 (a foot off the ground has :math:`f = 0`); :math:`|\tau(x)| \le \tau_{max}`; thrust inside the gimbal cone
 :math:`|t_x| \le \tan\gamma\, t_z`, its magnitude below the fan's reachable maximum (chords of the circle,
 an inner approximation) and, along the previous thrust direction, above its reachable minimum (the
-first-order spin-up lag bounds how fast thrust changes); actuated joint accelerations that keep each
-joint in range over a short horizon and below its speed limit; a spring on its stop
-(:math:`s < 1` mm) has :math:`\lambda \ge 0`, :math:`\ddot s \ge 0`, otherwise :math:`\lambda = 0`.
+first-order spin-up lag bounds how fast thrust changes: :math:`T_{next} = \beta T + (1 - \beta) T_{cmd}`,
+:math:`\beta = e^{-\Delta t/\tau}`); optionally, while a foot is down, the fans' vertical thrust at most a
+fraction of the weight; actuated joint accelerations that keep each joint in range over a short
+horizon and below its speed limit; a spring on its stop (:math:`s < 1` mm) has :math:`\lambda \ge 0`,
+:math:`\ddot s \ge 0` (:math:`= 0` for a foot in the air), otherwise :math:`\lambda = 0`.
 
 **Tasks** (weighted least squares :math:`w \|A x - b\|^2`, each named): ``contact_<side>``: a foot
 in contact keeps its contact point still, :math:`J_c \dot v + \dot J_c v = -k_v J_c v`, with a weight
@@ -29,8 +31,8 @@ the feet may already slide, and a hard zero acceleration together with the frict
 infeasible; ``com`` (CoM acceleration from a
 PD on the reference), ``torso`` (base angular acceleration from a PD on orientation), ``swing_<side>``
 (foot acceleration from the Bezier reference), ``posture``, ``angular_momentum`` (damp the centroidal
-angular momentum), ``thrust_effort``, ``thrust_smoothness``, ``force_regularization``, and a small
-``acceleration_regularization``.
+angular momentum), ``thrust_effort``, ``thrust_smoothness``, ``thrust_tracking`` (a given thrust plan,
+the MPC's), ``force_regularization``, and a small ``acceleration_regularization``.
 """
 
 from __future__ import annotations
