@@ -111,7 +111,7 @@ def time_placo(states) -> dict:
         contact = solver.add_point_contact(foot)
         contact.mu = robot.params.contact.friction
         contact.unilateral = True
-    mapping = _placo_mapping(robot, wrapper)
+    mapping = plain_layout(robot, wrapper.model)
     times = []
     for m in states:
         t0 = time.perf_counter()
@@ -124,16 +124,17 @@ def time_placo(states) -> dict:
     return {"tick": _stats(times)}
 
 
-def _placo_mapping(robot, wrapper):
-    """Our (q, v) to placo's, whose model keeps the tarsus joints (``tarsus = -knee``)."""
-    nq, nv = wrapper.model.nq, wrapper.model.nv
+def plain_layout(robot, model):
+    """Converter of our (q, v) to the layout of a model that keeps the tarsus joints independent
+    (the URDF parsed without ``<mimic>``, as placo and TSID do): ``tarsus = -knee``."""
+    nq, nv = model.nq, model.nv
     pairs_q, pairs_v, mimic = [], [], []
     for name in robot.q_index:
-        jid = wrapper.model.getJointId(name)
-        pairs_q.append((robot.q_index[name], wrapper.model.joints[jid].idx_q))
-        pairs_v.append((robot.v_index[name], wrapper.model.joints[jid].idx_v))
+        jid = model.getJointId(name)
+        pairs_q.append((robot.q_index[name], model.joints[jid].idx_q))
+        pairs_v.append((robot.v_index[name], model.joints[jid].idx_v))
     for side in ("left", "right"):
-        t = wrapper.model.joints[wrapper.model.getJointId(f"{side}_tarsus_joint")]
+        t = model.joints[model.getJointId(f"{side}_tarsus_joint")]
         mimic.append((robot.q_index[f"{side}_knee"], robot.v_index[f"{side}_knee"], t.idx_q, t.idx_v))
     src_q = np.array([a for a, _ in pairs_q])
     dst_q = np.array([b for _, b in pairs_q])

@@ -68,19 +68,11 @@ def time_tsid(states, robot, say=print) -> dict:
 
     if not tsid_available():
         build_tsid_env(say)
+    from harpy_wbc.bench import plain_layout
+
     plain = pin.buildModelFromUrdf(str(robot.urdf_path), pin.JointModelFreeFlyer())  # no mimic: TSID's layout
-    qs, vs = [], []
-    for m in states:
-        q, v = np.zeros(plain.nq), np.zeros(plain.nv)
-        q[:7], v[:6] = m.q[:7], m.v[:6]
-        for name in robot.q_index:
-            j = plain.joints[plain.getJointId(name)]
-            q[j.idx_q], v[j.idx_v] = m.q[robot.q_index[name]], m.v[robot.v_index[name]]
-        for side in ("left", "right"):
-            t = plain.joints[plain.getJointId(f"{side}_tarsus_joint")]
-            q[t.idx_q], v[t.idx_v] = -m.q[robot.q_index[f"{side}_knee"]], -m.v[robot.v_index[f"{side}_knee"]]
-        qs.append(q)
-        vs.append(v)
+    convert = plain_layout(robot, plain)
+    qs, vs = zip(*(convert(m.q, m.v) for m in states))
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "states.npz"
         np.savez(path, q=np.array(qs), v=np.array(vs), mu=robot.params.contact.friction,

@@ -21,9 +21,8 @@ import proxsuite
 import qpsolvers
 
 from harpy_wbc.errors import ParameterError
-from harpy_wbc.wbc.problem import WbcProblem
+from harpy_wbc.wbc.problem import BIG, WbcProblem
 
-BIG = 1e20
 SOLVERS = ("daqp", "proxsuite") + tuple(f"qpsolvers:{name}" for name in qpsolvers.available_solvers)
 _DAQP_EQUALITY = 5  # DAQP's sense flag for an equality (active and immutable)
 
