@@ -183,12 +183,14 @@ class HarpyPlant:
         self._mimic = [(m.joint(f"{s}_tarsus_joint"), m.joint(f"{s}_knee")) for s in ("left", "right")]
         self._impulses: list[tuple[float, np.ndarray]] = []
         self._command = Command()
+        self._other_contact: tuple[float, bool] | None = None
 
     # --- set-up -----------------------------------------------------------------------------------
     def reset(self, q: np.ndarray | None = None, v: np.ndarray | None = None) -> Measurement:
         """Put the robot at Pinocchio configuration ``q`` (default: standing) with velocity ``v``."""
         q = self.robot.q_neutral.copy() if q is None else np.asarray(q, dtype=float)
         mujoco.mj_resetData(self.model, self.data)
+        self._other_contact = None
         d = self.data
         d.qpos[self._mj_q] = q[self._pin_q]
         for tarsus, knee in self._mimic:
@@ -314,7 +316,8 @@ class HarpyPlant:
         mujoco.mju_mat2Quat(quat, rot.reshape(-1))
         rpy = _quat_wxyz_to_rpy(*quat)
         rpy_meas, gyro_meas = self.imu.read(rpy, v[3:6])
-        forces, _ = self.contact_forces()
+        forces, other = self.contact_forces()
+        self._other_contact = (self.time, other)  # the same scan answers other_body_on_ground at this time
         return Measurement(t=self.time, q=q, v=v, imu_rpy=rpy_meas, imu_gyro=gyro_meas, foot_forces=forces,
                            thrust=self.thrusters.thrust.copy())
 
@@ -338,7 +341,11 @@ class HarpyPlant:
         return self.data.qvel[self._mj_v[:6]].copy()
 
     def other_body_on_ground(self) -> bool:
-        """True when a robot body other than a foot touches the terrain."""
+        """True when a robot body other than a foot touches the terrain (from the last measurement's
+        contact scan when it is of the present time, so a tick scans the contacts once)."""
+        cached = self._other_contact
+        if cached is not None and cached[0] == self.time:
+            return cached[1]
         return self.contact_forces()[1]
 
     def true_rpy(self) -> np.ndarray:
