@@ -39,8 +39,8 @@ def _capture_key(default: str) -> Key:
                "velocity: x_cap = xdot sqrt(z_c/g) on the base velocity", choices=("imu", "velocity"))
 
 
-def _setup(params: dict, seed: int, gait: GaitSchedule, base_height: float) -> tuple[HarpyPlant, ThesisBaselineController]:
-    robot = load_harpy()
+def _setup(params: dict, seed: int, gait: GaitSchedule, base_height: float,
+           robot) -> tuple[HarpyPlant, ThesisBaselineController]:
     noise = ImuNoise() if params["imu_noise"] else ImuNoise(0.0, 0.0, 0.0, 0.0)
     plant = HarpyPlant(PlantConfig(gantry=params["gantry"], imu_noise=noise, seed=seed), robot)
     config = BaselineConfig(gait=gait, leg_length=params["leg_length"], collective_n=params["collective_n"],
@@ -55,8 +55,8 @@ def _setup(params: dict, seed: int, gait: GaitSchedule, base_height: float) -> t
     return plant, controller
 
 
-def _standing_height(params: dict) -> float:
-    return params["leg_length"] + load_harpy().params.geometry.foot_radius
+def _standing_height(params: dict, robot) -> float:
+    return params["leg_length"] + robot.params.geometry.foot_radius
 
 
 def _mean_after(log, column: str, t0: float) -> list[float]:
@@ -67,7 +67,8 @@ def _mean_after(log, column: str, t0: float) -> list[float]:
 def build_drop_walk(params: dict, seed: int) -> ScenarioSetup:
     gait = GaitSchedule(period=params["period"], duty_factor=params["duty_factor"], step_length=params["step_length"],
                         step_height=params["step_height"], t_start=params["walk_start"], name="walk")
-    plant, controller = _setup(params, seed, gait, params["drop_height"])
+    robot = load_harpy()
+    plant, controller = _setup(params, seed, gait, params["drop_height"], robot)
     planned_speed = gait.step_length / gait.stance_time
     steady_from = params["walk_start"] + 1.0
 
@@ -80,14 +81,15 @@ def build_drop_walk(params: dict, seed: int) -> ScenarioSetup:
     def success(log, metrics) -> bool:
         return (not metrics["fell"]) and metrics["mean_speed_mps"] >= 0.5 * planned_speed
 
-    return ScenarioSetup(plant, controller, success, _standing_height(params), walk_start=params["walk_start"],
+    return ScenarioSetup(plant, controller, success, _standing_height(params, robot), walk_start=params["walk_start"],
                          extra_metrics=extra)
 
 
 def build_trot_capture(params: dict, seed: int) -> ScenarioSetup:
     gait = GaitSchedule(period=params["period"], duty_factor=params["duty_factor"], step_length=0.0,
                         step_height=params["step_height"], t_start=0.1, name="trot-in-place")
-    plant, controller = _setup(params, seed, gait, _standing_height(params) + 0.005)
+    robot = load_harpy()
+    plant, controller = _setup(params, seed, gait, _standing_height(params, robot) + 0.005, robot)
     apply_push(plant, params)
 
     def extra(log) -> dict:
@@ -109,7 +111,7 @@ def build_trot_capture(params: dict, seed: int) -> ScenarioSetup:
         metrics["recovered"] = bool(recovered)
         return recovered
 
-    return ScenarioSetup(plant, controller, success, _standing_height(params), walk_start=0.1, extra_metrics=extra)
+    return ScenarioSetup(plant, controller, success, _standing_height(params, robot), walk_start=0.1, extra_metrics=extra)
 
 
 DROP_WALK = Scenario(
