@@ -106,10 +106,6 @@ class _LiveView:
             input("press Enter to close the viewer ")
 
 
-def _live_viewer() -> _LiveView:
-    return _LiveView()
-
-
 def _cmd_run(args) -> int:
     from harpy_wbc import scenarios
 
@@ -132,7 +128,7 @@ def _cmd_run(args) -> int:
 
     observer = None
     if args.view:
-        observer = _live_viewer()
+        observer = _LiveView()
     try:
         result = scenarios.run(args.name, overrides, args.duration, args.seed, progress, observer)
     finally:
