@@ -196,12 +196,14 @@ def test_infeasible_qp_is_diagnosed_and_the_command_stays_safe(robot):
 
 
 class _StepReference(StandingReference):
-    """Stand, then ask for the CoM 6 cm lower at once (a crouch)."""
+    """Stand, then ask for the CoM 2.5 cm to the left and 8 cm lower at once (a sideways crouch)."""
+
+    step = np.array([0.0, 0.025, -0.08])
 
     def __call__(self, t, state):
         refs = super().__call__(t, state)
         if t >= 0.2:
-            refs.com = refs.com + np.array([0.0, 0.0, -0.06])
+            refs.com = refs.com + self.step
         return refs
 
 
@@ -228,7 +230,9 @@ def test_erg_keeps_the_friction_margin_that_an_ungoverned_step_breaks(robot):
     assert ratios.max() >= mu_eff - 1e-6  # the ungoverned QP saturates the friction pyramid
     ratios_g, coms_g, ctl, _ = _step_run(robot, governed=True)
     assert ratios_g.max() <= 0.85 * mu_eff  # the governed one keeps its margin (the ERG's is 20 %)
-    assert coms_g[-1][2] - coms_g[0][2] == pytest.approx(-0.06, abs=0.015)  # and still gets there
+    moved = coms_g[-1] - coms_g[0]  # and still gets there
+    assert moved[1] == pytest.approx(_StepReference.step[1], abs=0.005)
+    assert moved[2] == pytest.approx(_StepReference.step[2], abs=0.015)
     assert ctl.qp_failures == 0
 
 
@@ -278,3 +282,16 @@ def test_a_foot_in_the_air_stays_on_its_spring_stop(robot):
     assert sol.ok
     assert abs(sol.dv[robot.v_index["right_ankle_spring"]]) < 1e-6
     assert sol.stop_forces[1] >= -1e-9
+
+
+def test_a_reused_state_recomputes_the_mass_matrix_each_update(robot):
+    """One RobotState updated tick after tick gives the same M as a fresh one (Pinocchio 3.8's crba with
+    mimic joints accumulates into data.M's lower triangle, which a reused state had symmetrized)."""
+    state = RobotState(robot)
+    for _ in range(3):
+        q, v = _random_state(robot)
+        state.update(q, v)
+        fresh = pin.crba(robot.model, robot.model.createData(), q)
+        fresh = np.triu(fresh) + np.triu(fresh, 1).T
+        np.testing.assert_allclose(state.M, fresh, atol=1e-12)
+        np.testing.assert_allclose(state.M, state.M.T, atol=1e-12)

@@ -54,7 +54,10 @@ class RobotState:
         pin.forwardKinematics(m, d, q, v, self._zero)
         pin.updateFramePlacements(m, d)
         pin.computeJointJacobians(m, d)  # reuses the kinematics just computed
-        M = pin.crba(m, d, q)  # upper triangle
+        # Pinocchio 3.8's crba with mimic joints in its default (LOCAL) convention is right only on a fresh
+        # Data: reused tick after tick it returns a wrong M (off by 0.08-0.15 after one tick, see
+        # tests/test_wbc.py). The WORLD convention recomputes everything and agrees with a fresh Data to 1e-15.
+        M = pin.crba(m, d, q, pin.Convention.WORLD)  # upper triangle
         M[self._lower] = M.T[self._lower]
         self.M = M
         self.h = pin.nonLinearEffects(m, d, q, v)
