@@ -67,9 +67,11 @@ def _shape(tag: str, geometry: str, xyz, rpy=(0.0, 0.0, 0.0), material: str | No
 
 
 def _link(name: str, mass: float, com, inertia, geometry: str, xyz, rpy=(0.0, 0.0, 0.0), material="carbon",
-          collision: bool = True) -> str:
+          collision: bool = True, collision_shape: tuple | None = None) -> str:
+    """A link; its collision shape is its visual one unless ``collision_shape = (geometry, xyz)``."""
     body = _inertial(mass, com, inertia) + _shape("visual", geometry, xyz, rpy, material)
     if collision:
+        geometry, xyz = collision_shape or (geometry, xyz)
         body += _shape("collision", geometry, xyz, rpy)
     return f'  <link name="{name}">\n{body}  </link>\n'
 
@@ -143,8 +145,14 @@ def build_urdf(params: HarpyParameters | None = None) -> str:
             ("tarsus", "tibia", "tarsus_joint", (0, 1, 0), g.tarsus_length, m.tarsus, -g.tibia_length,
              (-lim.knee[1], -lim.knee[0]), (f"{side}_knee", -1.0)),
         ):
+            collision_shape = None
+            if link == "tarsus":  # the spring housing ends a stroke above the foot: a compressed spring
+                # brings the foot up to it, never the tarsus down to the ground
+                short = length_ - spring.stroke - g.foot_radius
+                collision_shape = (f'<cylinder radius="{_f(r)}" length="{_f(short)}"/>', (0, 0, -short / 2))
             out.append(_link(f"{side}_{link}", mass, (0, 0, -length_ / 2), cylinder_inertia(mass, r, length_),
-                             f'<cylinder radius="{_f(r)}" length="{_f(length_)}"/>', (0, 0, -length_ / 2), material=color))
+                             f'<cylinder radius="{_f(r)}" length="{_f(length_)}"/>', (0, 0, -length_ / 2), material=color,
+                             collision_shape=collision_shape))
             xyz = (0, s * l2, 0) if origin_z is None else (0, 0, origin_z)
             effort = d.peak_torque if mimic is None else 0.0
             out.append(_joint(f"{side}_{joint}", "revolute", f"{side}_{parent}", f"{side}_{link}", xyz, axis=axis,

@@ -60,6 +60,7 @@ class MpcConfig:
     w_thrust: float = 1e-3
     w_thrust_rate: float = 1e-3
     w_foothold: float = 1.0
+    w_lane: float = 0.0  # keep the CoM's lateral position (heading frame) near the lane (0: free to drift)
     nominal_width: float = 0.15  # m, foot lateral offset from the CoM
     min_width: float = 0.05
     max_width: float = 0.35
@@ -154,7 +155,8 @@ class LipMpc:
             f_l, f_r = thr[k], thr[N + k]
             g_eff = lip.g - (f_l + f_r) / lip.mass
             w = ca.sqrt(g_eff / lip.z_c)
-            px, py = piv[k], piv[N + k] + (f_l - f_r) * lip.arm / (lip.mass * g_eff)
+            px = piv[k] + (f_l + f_r) * lip.fan_x / (lip.mass * g_eff)
+            py = piv[N + k] + (f_l - f_r) * lip.arm / (lip.mass * g_eff)
             ch, sh = ca.cosh(w * dt), ca.sinh(w * dt)
             ex, ey = x[0] - px, x[1] - py
             x = ca.vertcat(px + ch * ex + sh / w * x[2], py + ch * ey + sh / w * x[3], w * sh * ex + ch * x[2], w * sh * ey + ch * x[3])
@@ -181,7 +183,7 @@ class LipMpc:
         S = MX.sym("S", 2 * N, 2 * n)
         e0 = MX.sym("e0", 2 * N)
         z_bar = MX.sym("z_bar", nz)
-        v_ref = MX.sym("v_ref", 2)
+        v_ref = MX.sym("v_ref", 3)  # [vx, vy, lane y]
         f_now = MX.sym("f_now", 2)
         T_sel = MX.sym("T_sel", n, N)
         widths = MX.sym("widths", n)
@@ -225,7 +227,8 @@ class LipMpc:
         J_cx = J_x[N - 1, :] + J_vx[N - 1, :] / w_end
         J_cy = J_y[N - 1, :] + J_vy[N - 1, :] / w_end
         TJ_x, TJ_y = ca.mtimes(T_sel, J_x), ca.mtimes(T_sel, J_y)  # n x nz: the CoM where each foothold lands
-        sw = {k: math.sqrt(getattr(c, k)) for k in ("w_velocity", "w_capture", "w_thrust", "w_thrust_rate", "w_foothold")}
+        sw = {k: math.sqrt(getattr(c, k)) for k in ("w_velocity", "w_capture", "w_thrust", "w_thrust_rate", "w_foothold",
+                                                 "w_lane")}
         R = ca.vertcat(
             sw["w_velocity"] * J_vx,
             sw["w_velocity"] * J_vy,
@@ -233,6 +236,7 @@ class LipMpc:
             sw["w_capture"] * (J_cy - ca.mtimes(sel_last, Py)),
             sw["w_foothold"] * (Px - TJ_x),
             sw["w_foothold"] * (Py - TJ_y),
+            sw["w_lane"] * J_y,
         )
         r0 = ca.vertcat(
             sw["w_velocity"] * (a_vx - v_ref[0]),
@@ -241,6 +245,7 @@ class LipMpc:
             sw["w_capture"] * (a_y[N - 1] + a_vy[N - 1] / w_end),
             sw["w_foothold"] * (-ca.mtimes(T_sel, a_x) - 0.5 * c.step_time * v_ref[0]),
             sw["w_foothold"] * (-ca.mtimes(T_sel, a_y) - widths - 0.5 * c.step_time * v_ref[1]),
+            sw["w_lane"] * (a_y - v_ref[2]),
         )
         # the thrust terms are constant: effort F'F and smoothness D'D, with the present thrust in D's first rows
         H_const = ca.DM(c.w_thrust * (np.asarray(F).T @ np.asarray(F)) + c.w_thrust_rate * (np.asarray(Drate).T @ np.asarray(Drate))
@@ -283,9 +288,10 @@ class LipMpc:
         return np.where(t < t_remaining, 0, 1 + np.floor((t - t_remaining) / c.step_time)).astype(int)
 
     def solve(self, state, stance_foot, stance_side: str, t_remaining: float, velocity_ref=(0.0, 0.0),
-              thrust_now=(0.0, 0.0)) -> MpcPlan:
+              thrust_now=(0.0, 0.0), lane: float | None = None) -> MpcPlan:
         """Plan from ``state = [x, y, xdot, ydot]`` (m, m/s) with ``stance_foot`` (x, y) on ``stance_side``
-        for another ``t_remaining`` seconds, to walk at ``velocity_ref`` (m/s); ``thrust_now`` (N) acts now."""
+        for another ``t_remaining`` seconds, to walk at ``velocity_ref`` (m/s); ``thrust_now`` (N) acts now;
+        ``lane`` (m) is the lateral CoM position the ``w_lane`` cost pulls toward (None: where it is now)."""
         t0 = time.perf_counter()
         if stance_side not in ("left", "right"):
             raise ParameterError(f"stance_side must be 'left' or 'right', got {stance_side!r}")
@@ -293,7 +299,8 @@ class LipMpc:
         thrust_now = np.clip(np.asarray(thrust_now, float), 0.0, self.lip.max_thrust)
         try:
             plan = self._solve(state, np.asarray(stance_foot, float), stance_side, float(t_remaining),
-                               np.asarray(velocity_ref, float), thrust_now)
+                               np.append(np.asarray(velocity_ref, float)[:2], state[1] if lane is None else lane),
+                               thrust_now)
             reason = plan.info.get("status", "")
         except (RuntimeError, ValueError, np.linalg.LinAlgError, ParameterError) as exc:
             plan, reason = None, f"{type(exc).__name__}: {exc}"

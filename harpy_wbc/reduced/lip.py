@@ -7,13 +7,15 @@ body's vertical (small tilts), at lateral arm ``d`` from the CoM; a pitch gimbal
 .. math::
     g_{eff} = g - (f_L + f_R)/m, \qquad \omega^2 = g_{eff} / z_c,
 
-    \ddot x = \omega^2 (x - p_x) + F_x / m, \qquad
+    \ddot x = \omega^2 (x - p_x) + F_x / m + \tau_p / (m z_c), \quad \tau_p = -(f_L + f_R)\, e, \qquad
     \ddot y = \omega^2 (y - p_y) - \tau_r / (m z_c), \quad \tau_r = (f_L - f_R)\, d.
 
 With zero thrust this is exactly the thesis's LIP, :math:`\ddot x = (g/z_c) x`. Thrust acts like a
 buoyancy (lower :math:`g_{eff}`, slower pendulum) and like a shift of the pivot: the lateral equation is
 :math:`\ddot y = \omega^2 (y - p'_y)` with :math:`p'_y = p_y + \tau_r / (m g_{eff})`, and
-:math:`p'_x = p_x - F_x z_c / (m g_{eff})`.
+:math:`p'_x = p_x - F_x z_c / (m g_{eff}) + (f_L + f_R)\, e / (m g_{eff})`, where :math:`e` is the fans'
+longitudinal offset from the CoM (Harpy's fans sit 2.5 cm behind it: their lift pitches the body nose
+down, which a point foot turns into a forward push unless the planner knows it).
 
 **Extended capture point.** :math:`\xi = c + \dot c / \omega` (with :math:`g_{eff}`); the pendulum comes to
 rest over the effective pivot when :math:`p' = \xi`, so with constant thrust the foot goes to
@@ -40,6 +42,7 @@ class ThrusterLip:
     mass: float
     z_c: float
     arm: float  # lateral arm d of each fan from the CoM (m)
+    fan_x: float = 0.0  # longitudinal offset e of the fans from the CoM (m, + forward)
     g: float = GRAVITY
     max_thrust: float = 53.0
 
@@ -52,13 +55,15 @@ class ThrusterLip:
     def for_robot(cls, robot, z_c: float | None = None) -> "ThrusterLip":
         from harpy_wbc.model.robot import THRUSTER_FRAMES
 
-        q = robot.q_neutral
-        arm = float(np.mean([abs(robot.frame_position(q, f)[1]) for f in THRUSTER_FRAMES]))
-        if z_c is None:
-            import pinocchio as pin
+        import pinocchio as pin
 
-            z_c = float(pin.centerOfMass(robot.model, robot.model.createData(), q)[2])
-        return cls(mass=robot.mass, z_c=z_c, arm=arm, max_thrust=robot.params.thruster.max_thrust)
+        q = robot.q_neutral
+        com = pin.centerOfMass(robot.model, robot.model.createData(), q)
+        arm = float(np.mean([abs(robot.frame_position(q, f)[1]) for f in THRUSTER_FRAMES]))
+        fan_x = float(np.mean([robot.frame_position(q, f)[0] for f in THRUSTER_FRAMES]) - com[0])
+        if z_c is None:
+            z_c = float(com[2])
+        return cls(mass=robot.mass, z_c=z_c, arm=arm, fan_x=fan_x, max_thrust=robot.params.thruster.max_thrust)
 
     def g_eff(self, f_left: float = 0.0, f_right: float = 0.0) -> float:
         """Effective gravity ``g - (f_L + f_R) / m`` (m/s^2); must stay positive (the feet keep pushing)."""
@@ -74,7 +79,8 @@ class ThrusterLip:
         """``p' - p`` (m): how far thrust moves the pendulum's effective pivot."""
         g_eff = self.g_eff(f_left, f_right)
         tau_r = (f_left - f_right) * self.arm
-        return np.array([-f_x * self.z_c / (self.mass * g_eff), tau_r / (self.mass * g_eff)])
+        shift_x = (f_left + f_right) * self.fan_x / (self.mass * g_eff)
+        return np.array([shift_x - f_x * self.z_c / (self.mass * g_eff), tau_r / (self.mass * g_eff)])
 
     def acceleration(self, c, foot, f_left: float = 0.0, f_right: float = 0.0, f_x: float = 0.0) -> np.ndarray:
         """CoM acceleration (m/s^2) for CoM ``c`` and foot ``foot`` (x, y in m)."""

@@ -76,6 +76,7 @@ class WbcController:
     def __call__(self, m: Measurement) -> Command:
         t0 = perf_counter()
         state = self.state.update(m.q, m.v)
+        state.thrust = np.asarray(m.thrust, dtype=float)  # what the fans make now (N), measured
         t1 = perf_counter()
         refs = self.reference(m.t, state)
         if self.governor is not None:

@@ -86,7 +86,7 @@ class WbcConfig:
     dt: float = 0.002
     weights: dict = field(default_factory=lambda: {
         "contact": 1e4, "com": 100.0, "torso": 30.0, "swing": 100.0, "posture": 0.3, "angular_momentum": 0.3,
-        "thrust_effort": 5e-2, "thrust_smoothness": 1e-2, "thrust_tracking": 1.0, "force_regularization": 1e-4,
+        "thrust_effort": 5e-2, "thrust_smoothness": 1e-2, "thrust_net_horizontal": 0.0, "thrust_tracking": 1.0, "force_regularization": 1e-4,
         "acceleration_regularization": 1e-6})
     com_kp: float = 60.0
     com_kd: float = 15.0
@@ -285,6 +285,13 @@ class WbcBuilder:
         for j in range(2):
             ts = L.thrust(j)
             H[idx[ts], idx[ts]] += w["thrust_effort"] + w["thrust_smoothness"]
+        # the fans' net horizontal force (t_x,L + t_x,R)^2: gimbals may turn the body (opposite tilts, yaw)
+        # but not push it along, which the LIP planner above does not model
+        wh = w.get("thrust_net_horizontal", 0.0)
+        tx = [L.thrust(0).start, L.thrust(1).start]
+        for a in tx:
+            for b in tx:
+                H[a, b] += wh
         self.H_const = H
         self._g = np.zeros(n)
         self._sqrt_w = {name: math.sqrt(value) for name, value in w.items()}
@@ -455,6 +462,8 @@ class WbcBuilder:
         tasks["thrust_effort"] = (None, w["thrust_effort"])
         tasks["thrust_smoothness"] = (None, w["thrust_smoothness"])
         tasks["force_regularization"] = (None, w["force_regularization"])
+        if w.get("thrust_net_horizontal", 0.0) > 0:
+            tasks["thrust_net_horizontal"] = (None, w["thrust_net_horizontal"])
 
         return WbcProblem(H=H, g=g, A=G[:n_eq], b=glo[:n_eq], C=G[n_eq:], l=glo[n_eq:], u=gup[n_eq:], lb=lb, ub=ub,
                           eq_rows=self.eq_rows, in_rows=self.in_rows, tasks=tasks, task_rows=(Kr, kr),

@@ -136,8 +136,8 @@
       <material name="left"/>
     </visual>
     <collision>
-      <origin xyz="0 0 -0.0645" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.012" length="0.129"/></geometry>
+      <origin xyz="0 0 -0.0445" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.012" length="0.089"/></geometry>
     </collision>
   </link>
   <joint name="left_tarsus_joint" type="revolute">
@@ -278,8 +278,8 @@
       <material name="right"/>
     </visual>
     <collision>
-      <origin xyz="0 0 -0.0645" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.012" length="0.129"/></geometry>
+      <origin xyz="0 0 -0.0445" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.012" length="0.089"/></geometry>
     </collision>
   </link>
   <joint name="right_tarsus_joint" type="revolute">

@@ -1,0 +1,1 @@
+"""Locomotion: the walking reference that drives the whole-body QP."""

@@ -1,0 +1,246 @@
+r"""The walking reference: MPC footholds and thrust -> swing curves, contact ramps -> whole-body QP references.
+
+Each tick :class:`Walker` turns the measured state into :class:`~harpy_wbc.wbc.problem.References`:
+
+* **Steps are events, not a clock.** A step is a single-support swing of ``swing_time`` followed by a
+  double support of ``double_support_time``. The swing foot is on the ground when its sphere's
+  bottom is within ``touch_tolerance`` of the terrain (kinematics of the measured joints and base).
+  A swing that has not touched down when its curve ends keeps its foot descending at
+  ``descent_speed``; the next foot lifts only ``double_support_time`` after the touchdown.
+* **Contact ramps.** After a touchdown the new foot's weight :math:`\alpha` rises from 0 to 1 over
+  ``ramp_time``; during double support the foot about to swing ramps from 1 down to 0, so neither the
+  ground force nor the torques jump at lift-off and touchdown.
+* **The MPC** (:class:`~harpy_wbc.mpc.lip_mpc.LipMpc`, re-solved every ``mpc_period``) plans in the
+  heading frame from the measured CoM: the next footholds and the fans' vertical forces. The swing
+  curve is retargeted to the planned foothold until ``freeze_time`` before its end.
+* **CoM.** Horizontally the CoM of a point-footed pendulum is not servoed within a step (its
+  acceleration is what gravity, the stance foot and the thrust give): the QP gets the LIP's
+  acceleration :math:`\omega^2 (c - p')` as a feed-forward (with :math:`\omega` and the pivot
+  :math:`p'` from the planned thrust) and the present position and velocity as the reference; the
+  MPC's footholds close the loop. Vertically the CoM is held ``com_height`` above the ground under
+  it. Before ``start_time`` the robot stands (PD on the initial CoM).
+* **Torso** level with yaw ``heading``; thrust tracked from the MPC's plan.
+
+Frames: world (z up); the heading frame is the world rotated by ``heading`` about z.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from harpy_wbc.errors import ParameterError
+from harpy_wbc.gait.swing import SwingTrajectory
+from harpy_wbc.kinematics.leg import SIDES
+from harpy_wbc.model.robot import HarpyModel
+from harpy_wbc.mpc.lip_mpc import LipMpc, MpcConfig, MpcPlan
+from harpy_wbc.reduced.lip import ThrusterLip
+from harpy_wbc.wbc.problem import References
+from harpy_wbc.wbc.state import RobotState
+
+_OTHER = {"left": "right", "right": "left"}
+
+
+@dataclass
+class WalkerConfig:
+    """Timing and geometry of the walk (SI units)."""
+
+    speed: float = 0.0  # m/s along the heading
+    heading: float = 0.0  # rad, world yaw of the walk and of the torso
+    start_time: float = 0.5  # s, stand before
+    swing_time: float = 0.3  # s
+    double_support_time: float = 0.1  # s
+    ramp_time: float = 0.04  # s, contact weight 0 -> 1 after touchdown
+    step_height: float = 0.06  # m, the swing curve's middle control point above the step
+    touchdown_depth: float = 0.005  # m, the swing curve ends this far below the ground (a firm touchdown)
+    touch_tolerance: float = 0.004  # m, sphere bottom within this of the ground: touched down
+    descent_speed: float = 0.3  # m/s, a late swing keeps descending
+    freeze_time: float = 0.08  # s, the foothold is fixed this long before touchdown
+    mpc_period: float = 0.01  # s
+    com_height: float | None = None  # m above the ground; None: the initial one
+    max_collective_fraction: float = 0.4  # the MPC's fans carry at most this share of the weight
+    w_thrust: float = 0.005  # the MPC's thrust effort weight
+    w_lane: float = 10.0  # the MPC's pull of the CoM back to its lane (the initial lateral position)
+    weight_shift: float = 0.06  # m, the CoM moves this far toward the first stance foot before the walk
+    shift_time: float = 0.4  # s, over the last shift_time of the stand
+    gravity: float = 9.81  # m/s^2, what the planner assumes (the lunar scenario lowers it)
+    first_stance: str = "left"
+
+    def __post_init__(self):
+        for name in ("swing_time", "double_support_time", "ramp_time", "mpc_period"):
+            if not getattr(self, name) > 0:
+                raise ParameterError(f"walker {name} must be > 0 s, got {getattr(self, name)!r}")
+        if not (math.isfinite(self.speed) and abs(self.speed) <= 2.0):
+            raise ParameterError(f"walking speed must be within +/-2 m/s, got {self.speed!r}")
+        if self.first_stance not in SIDES:
+            raise ParameterError(f"first_stance must be left or right, got {self.first_stance!r}")
+
+
+class Walker:
+    """Reference source for :class:`~harpy_wbc.wbc.controller.WbcController` (``(t, state) -> References``).
+
+    Args:
+        robot: the model.
+        config: the walk.
+        terrain_height: ``(x, y) -> z`` of the ground (m), the map the controller knows.
+        posture: the posture task's configuration (the standing one by default).
+    """
+
+    def __init__(self, robot: HarpyModel, config: WalkerConfig | None = None, terrain_height=None, posture=None):
+        self.robot = robot
+        self.cfg = c = config or WalkerConfig()
+        self.ground = terrain_height or (lambda x, y: 0.0)
+        self.posture = robot.q_neutral.copy() if posture is None else posture
+        self.foot_radius = robot.params.geometry.foot_radius
+        ch, sh = math.cos(c.heading), math.sin(c.heading)
+        self.R_heading = np.array([[ch, -sh], [sh, ch]])  # heading frame -> world (x, y)
+        self.base_rotation = np.array([[ch, -sh, 0.0], [sh, ch, 0.0], [0.0, 0.0, 1.0]])
+        self.mpc_config = MpcConfig(form="nonlinear", step_time=c.swing_time + c.double_support_time, control_dt=c.mpc_period,
+                                    w_thrust=c.w_thrust, max_collective_fraction=c.max_collective_fraction,
+                                    w_lane=c.w_lane)
+        self.lip: ThrusterLip | None = None
+        self.mpc: LipMpc | None = None
+        self.phase = "stand"
+        self.stance = _OTHER[c.first_stance]  # the stand ends with a "touchdown" of first_stance's other foot
+        self.swing: SwingTrajectory | None = None
+        self.touchdown_time = -math.inf
+        self.plan: MpcPlan | None = None
+        self._next_mpc = -math.inf
+        self._stand_com: np.ndarray | None = None
+        self.steps = 0
+        self.touchdowns: list[dict] = []  # per touchdown: time, side, planned and actual foot position (m)
+        self.late_touchdowns = 0
+        self.log: dict = {}
+
+    # ---------------------------------------------------------------------------------------------
+    def _setup(self, state: RobotState) -> None:
+        c = self.cfg
+        feet = [state.foot[f"{s}_foot"]["position"] for s in SIDES]
+        ground = self.ground(float(state.com[0]), float(state.com[1]))
+        self.com_height = (float(state.com[2]) - ground) if c.com_height is None else c.com_height
+        fans = [state.thruster[n]["position"][:2] - state.com[:2] for n in state.thruster]
+        self.lip = ThrusterLip(mass=self.robot.mass, z_c=self.com_height, arm=float(np.mean([abs(f[1]) for f in fans])),
+                               fan_x=float(np.mean([f[0] for f in fans])), g=c.gravity,
+                               max_thrust=self.robot.params.thruster.max_thrust)
+        half_width = 0.5 * abs(float(feet[0][1] - feet[1][1]))
+        self.mpc_config.nominal_width = half_width
+        self.mpc_config.max_width = half_width + 0.1
+        self.mpc_config.min_width = max(half_width - 0.05, 0.05)
+        self.mpc = LipMpc(self.lip, self.mpc_config)
+        self._stand_com = state.com.copy()
+        self.lane = float(self._to_heading(state.com[:2])[1])
+        toward = state.foot[f"{c.first_stance}_foot"]["position"][:2] - state.com[:2]
+        self._shift = c.weight_shift * toward / max(float(np.linalg.norm(toward)), 1e-9)
+
+    def foot_clearance(self, state: RobotState, side: str) -> float:
+        """Height of the foot sphere's bottom above the ground under it (m)."""
+        p = state.foot[f"{side}_foot"]["position"]
+        return float(p[2]) - self.foot_radius - self.ground(float(p[0]), float(p[1]))
+
+    def _to_heading(self, xy) -> np.ndarray:
+        return self.R_heading.T @ np.asarray(xy, float)
+
+    def _to_world(self, xy) -> np.ndarray:
+        return self.R_heading @ np.asarray(xy, float)
+
+    # ---------------------------------------------------------------------------------------------
+    def _replan(self, t: float, state: RobotState, thrust_now) -> MpcPlan:
+        c = self.cfg
+        stance_foot = state.foot[f"{self.stance}_foot"]["position"][:2]
+        if self.phase == "swing":
+            t_remaining = max(self.swing.t_end - t, 0.02)
+        else:
+            t_remaining = max(self.touchdown_time + c.double_support_time + c.swing_time - t, 0.02)
+        s = np.concatenate([self._to_heading(state.com[:2]), self._to_heading(state.com_velocity[:2])])
+        plan = self.mpc.solve(s, self._to_heading(stance_foot), self.stance, t_remaining, velocity_ref=(c.speed, 0.0),
+                              thrust_now=thrust_now, lane=self.lane)
+        return plan
+
+    def _liftoff(self, t: float, state: RobotState, side: str) -> None:
+        c = self.cfg
+        start = state.foot[f"{side}_foot"]["position"].copy()
+        self.swing = SwingTrajectory(start, self._landing_point(start[:2] if self.plan is None else None), c.step_height,
+                                     t, c.swing_time)
+        self.phase = "swing"
+
+    def _landing_point(self, xy=None) -> np.ndarray:
+        """The swing curve's end (foot frame, world) over the planned foothold (or ``xy``)."""
+        if xy is None:
+            xy = self._to_world(self.plan.footholds[0])
+        z = self.ground(float(xy[0]), float(xy[1])) + self.foot_radius - self.cfg.touchdown_depth
+        return np.array([xy[0], xy[1], z])
+
+    def __call__(self, t: float, state: RobotState) -> References:
+        c = self.cfg
+        if self.mpc is None:
+            self._setup(state)
+        thrust_now = getattr(state, "thrust", np.zeros(2))
+        contact = {"left": 1.0, "right": 1.0}
+        swing_refs = {}
+        ground = self.ground(float(state.com[0]), float(state.com[1]))
+        z_ref = ground + self.com_height
+        if t < c.start_time:
+            x = min(max((t - (c.start_time - c.shift_time)) / c.shift_time, 0.0), 1.0)
+            com_xy = self._stand_com[:2] + self._shift * 0.5 * (1.0 - math.cos(math.pi * x))
+            refs = References(com=np.array([com_xy[0], com_xy[1], z_ref]),
+                              base_rotation=self.base_rotation, posture=self.posture, contact=contact)
+            self.log = {"phase": 0.0}
+            return refs
+        if self.phase == "stand":  # the walk begins as if the first stance foot had just landed
+            self.phase, self.stance, self.touchdown_time = "double", c.first_stance, t
+        if t >= self._next_mpc:
+            self.plan = self._replan(t, state, thrust_now)
+            self._next_mpc = t + c.mpc_period
+        swing_side = _OTHER[self.stance]
+        if self.phase == "double":
+            since = t - self.touchdown_time
+            contact[self.stance] = min(1.0, since / c.ramp_time)
+            contact[swing_side] = max(0.0, 1.0 - since / c.double_support_time)
+            if since >= c.double_support_time:
+                self._liftoff(t, state, swing_side)
+        if self.phase == "swing":
+            contact[swing_side] = 0.0
+            sw = self.swing
+            if t < sw.t_end - c.freeze_time and self.plan is not None:
+                sw.retarget(t, self._landing_point())
+            p, v, a = sw.sample(t)
+            if t > sw.t_end:  # late: keep reaching down
+                p = p.copy()
+                p[2] -= c.descent_speed * (t - sw.t_end)
+                v = np.array([0.0, 0.0, -c.descent_speed])
+                a = np.zeros(3)
+            swing_refs[swing_side] = (p, v, a)
+            progress = (t - sw.t_start) / sw.duration
+            if progress > 0.5 and self.foot_clearance(state, swing_side) < c.touch_tolerance:
+                if t > sw.t_end + 0.02:
+                    self.late_touchdowns += 1
+                self.steps += 1
+                self.touchdowns.append({"t": t, "side": swing_side, "planned": sw.target[:2].copy(),
+                                        "actual": state.foot[f"{swing_side}_foot"]["position"][:2].copy(),
+                                        "com": state.com[:2].copy(), "com_velocity": state.com_velocity[:2].copy()})
+                self.stance, self.touchdown_time, self.phase = swing_side, t, "double"
+                contact[swing_side] = 0.0
+                swing_refs.pop(swing_side)
+                self._next_mpc = -math.inf  # replan with the new stance foot next tick
+        # CoM: LIP feed-forward horizontally (see module doc), height held
+        plan = self.plan
+        f = plan.thrust[0] if plan is not None else np.zeros(2)
+        stance_xy = state.foot[f"{self.stance}_foot"]["position"][:2]
+        try:
+            accel_h = self.lip.acceleration(self._to_heading(state.com[:2]), self._to_heading(stance_xy), f[0], f[1])
+        except ParameterError:
+            accel_h = np.zeros(2)
+        accel = self._to_world(accel_h) if self.phase == "swing" else np.zeros(2)
+        com = np.array([state.com[0], state.com[1], z_ref])
+        com_velocity = np.array([state.com_velocity[0], state.com_velocity[1], 0.0])
+        if self.phase != "swing" and plan is not None:  # double support: follow the plan's CoM
+            com[:2] = self._to_world(plan.com[0]) if plan.ok else com[:2]
+            com_velocity[:2] = self._to_world(plan.com_velocity[0]) if plan.ok else com_velocity[:2]
+        refs = References(com=com, com_velocity=com_velocity, com_acceleration=np.array([accel[0], accel[1], 0.0]),
+                          base_rotation=self.base_rotation, posture=self.posture, contact=contact, swing=swing_refs)
+        refs.thrust_ref = np.array([[0.0, f[0]], [0.0, f[1]]])
+        self.log = {"phase": 1.0 if self.phase == "swing" else 2.0}
+        self._last_swing = swing_refs
+        return refs
