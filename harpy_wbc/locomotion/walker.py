@@ -19,6 +19,14 @@ Each tick :class:`Walker` turns the measured state into :class:`~harpy_wbc.wbc.p
   :math:`p'` from the planned thrust) and the present position and velocity as the reference; the
   MPC's footholds close the loop. Vertically the CoM is held ``com_height`` above the ground under
   it. Before ``start_time`` the robot stands (PD on the initial CoM).
+* **Disturbance observer.** What the LIP does not explain (a double support, the CoM's bobbing, the
+  legs' swing, a slope's pull) shows as :math:`d = \ddot c_{measured} - \omega^2 (c - p')`; its low-pass
+  estimate (``observer_time``) goes to the MPC as a constant acceleration over the horizon, which makes
+  the plan offset-free (without it the robot drifts about 0.1 m/s from the commanded speed).
+* **Speed integral.** The speed handed to the MPC is the command plus
+  :math:`k_i \int (v_{cmd} - v)\, dt` (bounded by ``max_speed_bias``): the loop's own offset (about 30 %
+  short at 0.5 m/s without it, from the landing impacts the LIP does not model) is integrated out, as a
+  cruise control would.
 * **Torso** level with yaw ``heading``; thrust tracked from the MPC's plan.
 
 Frames: world (z up); the heading frame is the world rotated by ``heading`` about z.
@@ -50,8 +58,8 @@ class WalkerConfig:
     speed: float = 0.0  # m/s along the heading
     heading: float = 0.0  # rad, world yaw of the walk and of the torso
     start_time: float = 0.5  # s, stand before
-    swing_time: float = 0.3  # s
-    double_support_time: float = 0.1  # s
+    swing_time: float = 0.25  # s
+    double_support_time: float = 0.05  # s
     ramp_time: float = 0.04  # s, contact weight 0 -> 1 after touchdown
     step_height: float = 0.06  # m, the swing curve's middle control point above the step
     touchdown_depth: float = 0.005  # m, the swing curve ends this far below the ground (a firm touchdown)
@@ -66,7 +74,13 @@ class WalkerConfig:
     weight_shift: float = 0.06  # m, the CoM moves this far toward the first stance foot before the walk
     shift_time: float = 0.4  # s, over the last shift_time of the stand
     gravity: float = 9.81  # m/s^2, what the planner assumes (the lunar scenario lowers it)
+    relief_thrust: float = 0.0  # N, a collective the fans carry on top of the plan (the lunar scenario's)
     first_stance: str = "left"
+    step_width: float | None = 0.1  # m, the feet's nominal lateral offset from the CoM; None: the stance's half-width
+    double_support_gain: float = 15.0  # 1/s: in double support the CoM accelerates toward the commanded speed
+    speed_integral_gain: float = 0.5  # 1/s: the speed handed to the MPC integrates the speed error
+    max_speed_bias: float = 0.4  # m/s, the integral's bound
+    observer_time: float = 0.3  # s, time constant of the disturbance observer (0: off)
 
     def __post_init__(self):
         for name in ("swing_time", "double_support_time", "ramp_time", "mpc_period"):
@@ -84,14 +98,17 @@ class Walker:
     Args:
         robot: the model.
         config: the walk.
-        terrain_height: ``(x, y) -> z`` of the ground (m), the map the controller knows.
+        terrain: the ground the controller knows (:class:`~harpy_wbc.sim.terrain.Terrain`; flat when None).
         posture: the posture task's configuration (the standing one by default).
     """
 
-    def __init__(self, robot: HarpyModel, config: WalkerConfig | None = None, terrain_height=None, posture=None):
+    def __init__(self, robot: HarpyModel, config: WalkerConfig | None = None, terrain=None, posture=None):
+        from harpy_wbc.sim.terrain import Terrain
+
         self.robot = robot
         self.cfg = c = config or WalkerConfig()
-        self.ground = terrain_height or (lambda x, y: 0.0)
+        self.terrain = terrain or Terrain()
+        self.ground = self.terrain.height
         self.posture = robot.q_neutral.copy() if posture is None else posture
         self.foot_radius = robot.params.geometry.foot_radius
         ch, sh = math.cos(c.heading), math.sin(c.heading)
@@ -108,6 +125,10 @@ class Walker:
         self.touchdown_time = -math.inf
         self.plan: MpcPlan | None = None
         self._next_mpc = -math.inf
+        self.disturbance = np.zeros(2)  # heading frame, m/s^2
+        self.speed_bias = 0.0  # m/s, the speed integral
+        self._last_t: float | None = None
+        self._previous: tuple | None = None  # (t, CoM velocity, model acceleration) of the last tick
         self._stand_com: np.ndarray | None = None
         self.steps = 0
         self.touchdowns: list[dict] = []  # per touchdown: time, side, planned and actual foot position (m)
@@ -123,11 +144,11 @@ class Walker:
         fans = [state.thruster[n]["position"][:2] - state.com[:2] for n in state.thruster]
         self.lip = ThrusterLip(mass=self.robot.mass, z_c=self.com_height, arm=float(np.mean([abs(f[1]) for f in fans])),
                                fan_x=float(np.mean([f[0] for f in fans])), g=c.gravity,
-                               max_thrust=self.robot.params.thruster.max_thrust)
-        half_width = 0.5 * abs(float(feet[0][1] - feet[1][1]))
+                               max_thrust=self.robot.params.thruster.max_thrust - 0.5 * c.relief_thrust)
+        half_width = 0.5 * abs(float(feet[0][1] - feet[1][1])) if c.step_width is None else c.step_width
         self.mpc_config.nominal_width = half_width
         self.mpc_config.max_width = half_width + 0.1
-        self.mpc_config.min_width = max(half_width - 0.05, 0.05)
+        self.mpc_config.min_width = max(half_width - 0.05, 0.04)
         self.mpc = LipMpc(self.lip, self.mpc_config)
         self._stand_com = state.com.copy()
         self.lane = float(self._to_heading(state.com[:2])[1])
@@ -154,9 +175,30 @@ class Walker:
         else:
             t_remaining = max(self.touchdown_time + c.double_support_time + c.swing_time - t, 0.02)
         s = np.concatenate([self._to_heading(state.com[:2]), self._to_heading(state.com_velocity[:2])])
-        plan = self.mpc.solve(s, self._to_heading(stance_foot), self.stance, t_remaining, velocity_ref=(c.speed, 0.0),
-                              thrust_now=thrust_now, lane=self.lane)
+        plan = self.mpc.solve(s, self._to_heading(stance_foot), self.stance, t_remaining,
+                              velocity_ref=(c.speed + self.speed_bias, 0.0),
+                              thrust_now=thrust_now, lane=self.lane, disturbance=self.disturbance)
         return plan
+
+    def _observe(self, t: float, state: RobotState, thrust) -> None:
+        """Update the disturbance estimate from the CoM's measured velocity change over the last tick."""
+        c = self.cfg
+        velocity = self._to_heading(state.com_velocity[:2])
+        try:
+            stance = self._to_heading(state.foot[f"{self.stance}_foot"]["position"][:2])
+            model = self.lip.acceleration(self._to_heading(state.com[:2]), stance, thrust[0], thrust[1])
+        except ParameterError:  # the fans carry the weight: no pendulum to compare with
+            model = None
+        previous = self._previous
+        self._previous = None if model is None else (t, velocity, model)
+        if previous is None or c.observer_time <= 0:
+            return
+        dt = t - previous[0]
+        if dt <= 0:
+            return
+        residual = (velocity - previous[1]) / dt - previous[2]
+        self.disturbance += min(dt / c.observer_time, 1.0) * (residual - self.disturbance)
+        np.clip(self.disturbance, -3.0, 3.0, out=self.disturbance)
 
     def _liftoff(self, t: float, state: RobotState, side: str) -> None:
         c = self.cfg
@@ -190,6 +232,20 @@ class Walker:
             return refs
         if self.phase == "stand":  # the walk begins as if the first stance foot had just landed
             self.phase, self.stance, self.touchdown_time = "double", c.first_stance, t
+        failed = getattr(state, "fan_failed", (False, False))
+        if any(failed[j] and self.mpc.fan_max[j] > 0 for j in range(2)):  # a fan died: plan without it, now
+            for j in range(2):
+                if failed[j]:
+                    self.mpc.fan_max[j] = 0.0
+            self.mpc.reset()
+            self._next_mpc = -math.inf
+        thrust_now = np.maximum(thrust_now - 0.5 * c.relief_thrust, 0.0)  # the plan's share of what the fans make
+        self._observe(t, state, thrust_now)
+        if self._last_t is not None and c.speed_integral_gain > 0:
+            error = c.speed - float(self._to_heading(state.com_velocity[:2])[0])
+            self.speed_bias = min(max(self.speed_bias + c.speed_integral_gain * error * (t - self._last_t),
+                                      -c.max_speed_bias), c.max_speed_bias)
+        self._last_t = t
         if t >= self._next_mpc:
             self.plan = self._replan(t, state, thrust_now)
             self._next_mpc = t + c.mpc_period
@@ -232,15 +288,16 @@ class Walker:
             accel_h = self.lip.acceleration(self._to_heading(state.com[:2]), self._to_heading(stance_xy), f[0], f[1])
         except ParameterError:
             accel_h = np.zeros(2)
-        accel = self._to_world(accel_h) if self.phase == "swing" else np.zeros(2)
+        if self.phase == "double":  # two feet: the centre of pressure can move between them, so the speed is servoed
+            accel_h = accel_h + np.array([c.double_support_gain * (c.speed - self._to_heading(state.com_velocity[:2])[0]), 0.0])
+        accel = self._to_world(accel_h)
         com = np.array([state.com[0], state.com[1], z_ref])
         com_velocity = np.array([state.com_velocity[0], state.com_velocity[1], 0.0])
-        if self.phase != "swing" and plan is not None:  # double support: follow the plan's CoM
-            com[:2] = self._to_world(plan.com[0]) if plan.ok else com[:2]
-            com_velocity[:2] = self._to_world(plan.com_velocity[0]) if plan.ok else com_velocity[:2]
         refs = References(com=com, com_velocity=com_velocity, com_acceleration=np.array([accel[0], accel[1], 0.0]),
                           base_rotation=self.base_rotation, posture=self.posture, contact=contact, swing=swing_refs)
-        refs.thrust_ref = np.array([[0.0, f[0]], [0.0, f[1]]])
+        refs.thrust_ref = np.array([[0.0, f[0]], [0.0, f[1]]]) + 0.5 * c.relief_thrust * np.array([[0.0, 1.0], [0.0, 1.0]])
+        if self.terrain.slope_deg != 0.0:
+            refs.contact_rotation = {side: self.terrain.normal_rotation(*state.foot[f"{side}_foot"]["position"][:2])
+                                     for side in SIDES}
         self.log = {"phase": 1.0 if self.phase == "swing" else 2.0}
-        self._last_swing = swing_refs
         return refs

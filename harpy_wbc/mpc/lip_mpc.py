@@ -140,13 +140,14 @@ class LipMpc:
         self._rollout = self._build_rollout()
         self._function = self._build_function()
         self._z_prev: np.ndarray | None = None
+        self.fan_max = np.full(2, lip.max_thrust)  # N per fan [left, right]: 0 for a fan known to have failed
         self.failures = 0
         self.last_plan: MpcPlan | None = None
 
     # ---------------------------------------------------------------------------------------------
     def _build_rollout(self) -> ca.Function:
         N, dt, lip = self.N, self.cfg.dt, self.lip
-        x0 = ca.SX.sym("x0", 4)
+        x0 = ca.SX.sym("x0", 6)  # [x, y, xdot, ydot] and a constant disturbance acceleration [d_x, d_y] (m/s^2)
         piv = ca.SX.sym("pivots", 2 * N)  # [x of every sample, y of every sample]
         thr = ca.SX.sym("thrust", 2 * N)  # [f_L of every sample, f_R of every sample]
         x = x0
@@ -155,8 +156,9 @@ class LipMpc:
             f_l, f_r = thr[k], thr[N + k]
             g_eff = lip.g - (f_l + f_r) / lip.mass
             w = ca.sqrt(g_eff / lip.z_c)
-            px = piv[k] + (f_l + f_r) * lip.fan_x / (lip.mass * g_eff)
-            py = piv[N + k] + (f_l - f_r) * lip.arm / (lip.mass * g_eff)
+            # a disturbance acceleration d acts like a pivot shifted by -d / omega^2
+            px = piv[k] + (f_l + f_r) * lip.fan_x / (lip.mass * g_eff) - x0[4] / (w * w)
+            py = piv[N + k] + (f_l - f_r) * lip.arm / (lip.mass * g_eff) - x0[5] / (w * w)
             ch, sh = ca.cosh(w * dt), ca.sinh(w * dt)
             ex, ey = x[0] - px, x[1] - py
             x = ca.vertcat(px + ch * ex + sh / w * x[2], py + ch * ey + sh / w * x[3], w * sh * ex + ch * x[2], w * sh * ey + ch * x[3])
@@ -174,16 +176,16 @@ class LipMpc:
         """
         c, lip, N, n, nz = self.cfg, self.lip, self.N, self.n, self.nz
         # SX: rollout and Jacobians at the linearization point
-        x0s, pivs, thrs = ca.SX.sym("x0", 4), ca.SX.sym("piv", 2 * N), ca.SX.sym("thr", 2 * N)
+        x0s, pivs, thrs = ca.SX.sym("x0", 6), ca.SX.sym("piv", 2 * N), ca.SX.sym("thr", 2 * N)
         Xs = self._rollout(x0s, pivs, thrs)
         lin_fun = ca.Function("lin", [x0s, pivs, thrs], [Xs, ca.jacobian(Xs, pivs), ca.jacobian(Xs, thrs)])
 
         MX = ca.MX
-        x0 = MX.sym("x0", 4)
+        x0 = MX.sym("x0", 6)
         S = MX.sym("S", 2 * N, 2 * n)
         e0 = MX.sym("e0", 2 * N)
         z_bar = MX.sym("z_bar", nz)
-        v_ref = MX.sym("v_ref", 3)  # [vx, vy, lane y]
+        v_ref = MX.sym("v_ref", 7)  # [vx, vy, lane y, capture offset b at the horizon end (x, y), max f_L, max f_R]
         f_now = MX.sym("f_now", 2)
         T_sel = MX.sym("T_sel", n, N)
         widths = MX.sym("widths", n)
@@ -241,8 +243,8 @@ class LipMpc:
         r0 = ca.vertcat(
             sw["w_velocity"] * (a_vx - v_ref[0]),
             sw["w_velocity"] * (a_vy - v_ref[1]),
-            sw["w_capture"] * (a_x[N - 1] + a_vx[N - 1] / w_end),
-            sw["w_capture"] * (a_y[N - 1] + a_vy[N - 1] / w_end),
+            sw["w_capture"] * (a_x[N - 1] + a_vx[N - 1] / w_end - v_ref[3]),
+            sw["w_capture"] * (a_y[N - 1] + a_vy[N - 1] / w_end - v_ref[4]),
             sw["w_foothold"] * (-ca.mtimes(T_sel, a_x) - 0.5 * c.step_time * v_ref[0]),
             sw["w_foothold"] * (-ca.mtimes(T_sel, a_y) - widths - 0.5 * c.step_time * v_ref[1]),
             sw["w_lane"] * (a_y - v_ref[2]),
@@ -261,7 +263,7 @@ class LipMpc:
         lba = ca.vertcat(-rate, held, -c.reach_x * active, lat_lo * active) - a0
         uba = ca.vertcat(rate, held_hi, c.reach_x * active, lat_hi * active) - a0
         lbx = ca.vertcat(-1e3 * ca.DM.ones(2 * n), ca.DM.zeros(2 * N))
-        ubx = ca.vertcat(1e3 * ca.DM.ones(2 * n), lip.max_thrust * ca.DM.ones(2 * N))
+        ubx = ca.vertcat(1e3 * ca.DM.ones(2 * n), v_ref[5] * ca.DM.ones(N), v_ref[6] * ca.DM.ones(N))
         opts = {"error_on_fail": False}
         plugin = c.plugin
         if plugin == "osqp":
@@ -288,10 +290,12 @@ class LipMpc:
         return np.where(t < t_remaining, 0, 1 + np.floor((t - t_remaining) / c.step_time)).astype(int)
 
     def solve(self, state, stance_foot, stance_side: str, t_remaining: float, velocity_ref=(0.0, 0.0),
-              thrust_now=(0.0, 0.0), lane: float | None = None) -> MpcPlan:
+              thrust_now=(0.0, 0.0), lane: float | None = None, disturbance=(0.0, 0.0)) -> MpcPlan:
         """Plan from ``state = [x, y, xdot, ydot]`` (m, m/s) with ``stance_foot`` (x, y) on ``stance_side``
         for another ``t_remaining`` seconds, to walk at ``velocity_ref`` (m/s); ``thrust_now`` (N) acts now;
-        ``lane`` (m) is the lateral CoM position the ``w_lane`` cost pulls toward (None: where it is now)."""
+        ``lane`` (m) is the lateral CoM position the ``w_lane`` cost pulls toward (None: where it is now);
+        ``disturbance`` (m/s^2) is a horizontal acceleration the model does not explain, held over the horizon
+        (an observer's estimate makes the plan offset-free)."""
         t0 = time.perf_counter()
         if stance_side not in ("left", "right"):
             raise ParameterError(f"stance_side must be 'left' or 'right', got {stance_side!r}")
@@ -299,8 +303,8 @@ class LipMpc:
         thrust_now = np.clip(np.asarray(thrust_now, float), 0.0, self.lip.max_thrust)
         try:
             plan = self._solve(state, np.asarray(stance_foot, float), stance_side, float(t_remaining),
-                               np.append(np.asarray(velocity_ref, float)[:2], state[1] if lane is None else lane),
-                               thrust_now)
+                               np.asarray(velocity_ref, float)[:2], state[1] if lane is None else lane,
+                               thrust_now, np.asarray(disturbance, float).reshape(2))
             reason = plan.info.get("status", "")
         except (RuntimeError, ValueError, np.linalg.LinAlgError, ParameterError) as exc:
             plan, reason = None, f"{type(exc).__name__}: {exc}"
@@ -332,9 +336,17 @@ class LipMpc:
         return MpcPlan(footholds=target[None, :], thrust=np.tile(f, (self.N, 1)), com=np.tile(s[:2], (self.N, 1)),
                        com_velocity=np.tile(s[2:], (self.N, 1)), dcm=dcm, ok=False, info={"status": "fallback", "reason": reason})
 
-    def _solve(self, s0, p0, side, t_rem, v_ref, f_now) -> MpcPlan:
+    def _solve(self, s0, p0, side, t_rem, v_ref, lane, f_now, disturbance) -> MpcPlan:
         c, lip, N, n, nz = self.cfg, self.lip, self.N, self.n, self.nz
         sched = self.schedule(t_rem)
+        # the terminal capture cost asks for the steady gait's capture offset, not for a stop: walking at v with
+        # steps of T, the capture point leads the stance foot by b0 = v T / (e^{wT} - 1) at touchdown, growing
+        # as b0 e^{w tau} over the tau the last foothold has carried the pendulum by the horizon's end
+        w0 = lip.omega()
+        last_start = t_rem + (max(int(sched.max()), 1) - 1) * c.step_time if sched.max() > 0 else -t_rem
+        tau = min(max(N * c.dt - last_start, 0.0), c.step_time) if sched.max() > 0 else N * c.dt
+        b = v_ref * c.step_time / math.expm1(w0 * c.step_time) * math.exp(w0 * tau)
+        v_ref = np.concatenate([v_ref, [lane], b, self.fan_max])
         S = np.zeros((2 * N, 2 * n))
         e0 = np.zeros(2 * N)
         k = np.arange(N)
@@ -366,6 +378,8 @@ class LipMpc:
         top = min(lip.mass * lip.g - c.min_normal_force, c.max_collective_fraction * lip.mass * lip.g)
         # keep the linearization point where the model is defined (the feet keep pushing: g_eff > 0)
         z_bar = z_bar.copy()
+        np.minimum(z_bar[2 * n:2 * n + N], self.fan_max[0], out=z_bar[2 * n:2 * n + N])
+        np.minimum(z_bar[2 * n + N:], self.fan_max[1], out=z_bar[2 * n + N:])
         total = z_bar[2 * n:2 * n + N] + z_bar[2 * n + N:]
         scale = np.where(total > top, top / np.maximum(total, 1e-9), 1.0)
         z_bar[2 * n:2 * n + N] *= scale
@@ -378,7 +392,7 @@ class LipMpc:
         else:
             held, held_hi = np.zeros(N), np.full(N, top)
         t0 = time.perf_counter()
-        z, viol, X = self._function(s0, S, e0, z_bar, v_ref, f_now, T_sel, widths, lat_lo, lat_hi, active, held, held_hi)
+        z, viol, X = self._function(np.concatenate([s0, disturbance]), S, e0, z_bar, v_ref, f_now, T_sel, widths, lat_lo, lat_hi, active, held, held_hi)
         qp_us = (time.perf_counter() - t0) * 1e6
         z = np.array(z.nonzeros())
         viol = float(viol) if np.all(np.isfinite(z)) else math.inf

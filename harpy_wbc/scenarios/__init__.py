@@ -8,10 +8,12 @@ from __future__ import annotations
 from harpy_wbc.errors import ParameterError
 from harpy_wbc.scenarios.base import Key, Scenario, ScenarioSetup
 from harpy_wbc.scenarios.runner import RunResult, run_setup
+from harpy_wbc.scenarios.locomotion import JUMP, LUNAR, PUSH, SLOPE, THRUSTER_FAILURE, WALK
 from harpy_wbc.scenarios.stand import STAND
 from harpy_wbc.scenarios.thesis import DROP_WALK, TROT_CAPTURE
 
-SCENARIOS: dict[str, Scenario] = {s.name: s for s in (DROP_WALK, TROT_CAPTURE, STAND)}
+SCENARIOS: dict[str, Scenario] = {s.name: s for s in (DROP_WALK, TROT_CAPTURE, STAND, WALK, SLOPE, JUMP, PUSH,
+                                                       LUNAR, THRUSTER_FAILURE)}
 
 
 def get_scenario(name: str) -> Scenario:

@@ -97,6 +97,7 @@ class ScenarioSetup:
         travel_direction: unit vector (x, y) of the intended travel, for distance and speed.
         walk_start: time (s) the robot is meant to start moving.
         extra_metrics: scenario-specific metrics from the log.
+        monitor: called with the plant after every tick (to record what the log does not, a box contact say).
     """
 
     plant: HarpyPlant
@@ -106,6 +107,7 @@ class ScenarioSetup:
     travel_direction: tuple[float, float] = (1.0, 0.0)
     walk_start: float = 0.0
     extra_metrics: Callable[[Any], dict] | None = None
+    monitor: Callable[[HarpyPlant], None] | None = None
 
 
 @dataclass

@@ -80,6 +80,8 @@ def run_setup(setup: ScenarioSetup, scenario: str, params: dict, duration: float
         command = _sanitize(command, previous)
         previous = command
         measurement = plant.step(command)
+        if setup.monitor is not None:
+            setup.monitor(plant)
         internals = getattr(controller, "log", {}) or {}
         com, _ = plant.center_of_mass()
         rpy = plant.true_rpy()

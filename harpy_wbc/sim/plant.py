@@ -348,6 +348,17 @@ class HarpyPlant:
             return cached[1]
         return self.contact_forces()[1]
 
+    def robot_touches(self, geom_prefix: str) -> bool:
+        """True when a robot geom touches a terrain geom whose name starts with ``geom_prefix`` (a box, say)."""
+        m, d = self.model, self.data
+        for i in range(d.ncon):
+            c = d.contact[i]
+            for terrain, robot in ((c.geom1, c.geom2), (c.geom2, c.geom1)):
+                if terrain in self._terrain_geoms and robot in self._robot_collision \
+                        and (m.geom(terrain).name or "").startswith(geom_prefix):
+                    return True
+        return False
+
     def true_rpy(self) -> np.ndarray:
         """The base's roll, pitch, yaw (rad) from the simulator, without sensor noise."""
         quat = np.zeros(4)

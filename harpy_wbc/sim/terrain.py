@@ -29,6 +29,15 @@ class Terrain:
         if not -80.0 < self.slope_deg < 80.0:
             raise ParameterError(f"slope_deg must be in (-80, 80) deg, got {self.slope_deg!r}")
 
+    def normal_rotation(self, x: float, y: float = 0.0):
+        """Rotation whose z axis is the ground normal at (x, y) and whose x axis points up the slope."""
+        import numpy as np
+
+        if self.slope_deg == 0.0 or x <= self.slope_start_x:
+            return np.eye(3)
+        a = math.radians(self.slope_deg)
+        return np.array([[math.cos(a), 0.0, -math.sin(a)], [0.0, 1.0, 0.0], [math.sin(a), 0.0, math.cos(a)]])
+
     def height(self, x: float, y: float = 0.0) -> float:
         """Ground height at (x, y), ignoring boxes (m)."""
         if self.slope_deg == 0.0 or x <= self.slope_start_x:

@@ -7,6 +7,10 @@ diagnosis (the constraint set that could not be met) is kept in ``last_diagnosis
 solved again with the joint-range acceleration bounds relaxed (torque, thrust and friction limits
 still hold). If that fails too, the controller repeats its last good torques, clipped to the limits,
 and holds the fans at no more than the thrust they make now (zero torque if it never had a good solve).
+
+A :class:`FanMonitor` compares each fan's measured thrust with what its lag model predicts from the last
+command; a fan found failed is left out of the allocation from then on (and reported to the reference
+source through ``state.fan_failed``).
 """
 
 from __future__ import annotations
@@ -23,6 +27,36 @@ from harpy_wbc.types import Command, Measurement
 from harpy_wbc.wbc.problem import References, WbcBuilder, WbcConfig
 from harpy_wbc.wbc.solve import WbcSolver, relaxed
 from harpy_wbc.wbc.state import RobotState
+
+
+class FanMonitor:
+    """Finds a failed fan from the measured thrust.
+
+    Each fan's lag model runs open loop on the commands, :math:`\hat T_{k+1} = \beta \hat T_k + (1 - \beta) T_{cmd,k}`,
+    re-synchronised to the measurement while the two agree; a fan that makes ``tolerance`` N (or 30 %)
+    less than its model for ``ticks`` ticks in a row has failed.
+    """
+
+    def __init__(self, beta: float, tolerance: float = 2.0, ticks: int = 10):
+        self.beta, self.tolerance, self.ticks = beta, tolerance, ticks
+        self.failed = [False, False]
+        self.failure_time: list[float | None] = [None, None]
+        self._model: np.ndarray | None = None
+        self._count = [0, 0]
+
+    def update(self, t: float, measured: np.ndarray, command: np.ndarray) -> None:
+        """Compare the measurement with the model; advance the model with the command just sent."""
+        measured = np.asarray(measured, dtype=float)
+        if self._model is None:
+            self._model = measured.copy()
+        for j in range(2):
+            short = self._model[j] - measured[j] > max(self.tolerance, 0.3 * self._model[j])
+            self._count[j] = self._count[j] + 1 if short else 0
+            if self._count[j] >= self.ticks and not self.failed[j]:
+                self.failed[j], self.failure_time[j] = True, t
+            if not short and not self.failed[j]:
+                self._model[j] = measured[j]  # healthy: follow the measurement
+        self._model = self.beta * self._model + (1.0 - self.beta) * np.asarray(command, dtype=float)
 
 
 @dataclass
@@ -70,6 +104,7 @@ class WbcController:
         self.last_solution = None
         self._last_command: Command | None = None
         self._gimbal = np.zeros(2)
+        self.fans = FanMonitor(self.builder.beta)
         self.log: dict = {}
         self.timing: dict = {}
 
@@ -77,6 +112,9 @@ class WbcController:
         t0 = perf_counter()
         state = self.state.update(m.q, m.v)
         state.thrust = np.asarray(m.thrust, dtype=float)  # what the fans make now (N), measured
+        state.fan_failed = self.fans.failed  # fans the monitor found failed (the reference source may replan)
+        for j, failed in enumerate(self.fans.failed):
+            self.builder.fan_enabled[j] = not failed
         t1 = perf_counter()
         refs = self.reference(m.t, state)
         if self.governor is not None:
@@ -113,6 +151,7 @@ class WbcController:
                               thrust=safe_thrust if last is None else np.minimum(last.thrust, safe_thrust),
                               gimbal=self._gimbal.copy())
         self._gimbal = command.gimbal.copy()
+        self.fans.update(m.t, state.thrust, command.thrust)
         t5 = perf_counter()
         self.timing = {"pinocchio": t1 - t0, "references": t2 - t1, "build": t3 - t2, "solve": t4 - t3,
                        "command": t5 - t4}

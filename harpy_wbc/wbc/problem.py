@@ -25,7 +25,8 @@ horizon and below its speed limit; a spring on its stop (:math:`s < 1` mm) has :
 :math:`\ddot s \ge 0` (:math:`= 0` for a foot in the air), otherwise :math:`\lambda = 0`.
 
 **Tasks** (weighted least squares :math:`w \|A x - b\|^2`, each named): ``contact_<side>``: a foot
-in contact keeps its contact point still, :math:`J_c \dot v + \dot J_c v = -k_v J_c v`, with a weight
+in contact keeps its contact point still, :math:`J_c \dot v + \dot J_c v = -k_v v_t` (its tangential velocity
+damped; its normal motion is the ground's to stop), with a weight
 (1e4) that dominates every other task. It is a task, not a hard equality, because right after a push
 the feet may already slide, and a hard zero acceleration together with the friction cone is then
 infeasible; ``com`` (CoM acceleration from a
@@ -87,7 +88,7 @@ class WbcConfig:
     weights: dict = field(default_factory=lambda: {
         "contact": 1e4, "com": 100.0, "torso": 30.0, "swing": 100.0, "posture": 0.3, "angular_momentum": 0.3,
         "thrust_effort": 5e-2, "thrust_smoothness": 1e-2, "thrust_net_horizontal": 0.0, "thrust_tracking": 1.0, "force_regularization": 1e-4,
-        "acceleration_regularization": 1e-6})
+        "acceleration_regularization": 1e-6, "spring_damping": 0.0})
     com_kp: float = 60.0
     com_kd: float = 15.0
     torso_kp: float = 150.0
@@ -98,6 +99,7 @@ class WbcConfig:
     posture_kd: float = 10.0
     angular_momentum_kd: float = 5.0
     contact_kv: float = 10.0
+    spring_kd: float = 40.0  # 1/s: the ``spring_damping`` task asks a loaded ankle spring for s_ddot = -kd s_dot
     friction_margin: float = 0.1
     min_normal_force: float = 2.0
     max_normal_force: float = 200.0
@@ -106,6 +108,7 @@ class WbcConfig:
     use_gimbal: bool = True
     use_thrusters: bool = True
     max_thrust_fraction: float = 1.0  # in contact, the fans may carry at most this fraction of the weight
+    min_collective_thrust: float = 0.0  # N: the fans' vertical thrust together at least this (as the lag allows)
 
     def __post_init__(self):
         if not 0.0 <= self.friction_margin < 1.0:
@@ -130,6 +133,7 @@ class References:
         contact_rotation: per side, rotation of the contact frame (z = ground normal); None: flat ground.
         thrust_prev: per thruster, the (t_x, t_z) thrust acting now (N).
         thrust_ref: per thruster, a (t_x, t_z) thrust plan to track (the MPC's), or None.
+        max_thrust_fraction: this tick's cap on the fans' share of the weight with a foot down (None: the config's).
     """
 
     com: np.ndarray
@@ -143,6 +147,7 @@ class References:
     contact_rotation: dict | None = None
     thrust_prev: np.ndarray = field(default_factory=lambda: np.zeros((2, 2)))
     thrust_ref: np.ndarray | None = None
+    max_thrust_fraction: float | None = None
 
 
 @dataclass
@@ -243,6 +248,7 @@ class WbcBuilder:
         self._select_actuated = np.zeros((6, nv))
         self._select_actuated[np.arange(6), self.act_v] = 1.0
         self.H_const = None
+        self.fan_enabled = [True, True]  # [left, right]; a fan found failed is left out of the allocation
         self._friction_key: list = [None, None]
         # row blocks (indices into G)
         r = self.n_eq
@@ -285,13 +291,6 @@ class WbcBuilder:
         for j in range(2):
             ts = L.thrust(j)
             H[idx[ts], idx[ts]] += w["thrust_effort"] + w["thrust_smoothness"]
-        # the fans' net horizontal force (t_x,L + t_x,R)^2: gimbals may turn the body (opposite tilts, yaw)
-        # but not push it along, which the LIP planner above does not model
-        wh = w.get("thrust_net_horizontal", 0.0)
-        tx = [L.thrust(0).start, L.thrust(1).start]
-        for a in tx:
-            for b in tx:
-                H[a, b] += wh
         self.H_const = H
         self._g = np.zeros(n)
         self._sqrt_w = {name: math.sqrt(value) for name, value in w.items()}
@@ -372,7 +371,7 @@ class WbcBuilder:
             lb[ts.start + 1] = 0.0  # t_z >= 0: fans push one way
             if self.gimbal == 0.0:
                 lb[ts.start] = ub[ts.start] = 0.0
-            if not cfg.use_thrusters:
+            if not cfg.use_thrusters or not self.fan_enabled[j]:
                 lb[ts] = ub[ts] = 0.0
 
         # ---- ankle springs on their preload stop: lambda >= 0 and s_ddot >= 0, else lambda = 0
@@ -396,8 +395,13 @@ class WbcBuilder:
             if mags[j] > 1e-6:
                 sin_th, cos_th = abs(prev[j, 0]) / mags[j], prev[j, 1] / mags[j]
                 floor += beta * mags[j] / max(sin_th * tan_g + cos_th, 1e-6)
-        cap = max(cfg.max_thrust_fraction * self.mass * 9.81, floor * 1.0001 + 1e-9)
+        fraction = cfg.max_thrust_fraction if refs.max_thrust_fraction is None else refs.max_thrust_fraction
+        cap = max(fraction * self.mass * 9.81, floor * 1.0001 + 1e-9)
         gup[share] = cap if active else BIG
+        # a required collective (the lunar scenario's weight relief), no more than the fans can reach this tick
+        enabled = self.fan_enabled
+        reach = sum((beta * mags[j] + (1.0 - beta) * self.t_max) * math.cos(self.gimbal) for j in range(2) if enabled[j])
+        glo[share] = min(cfg.min_collective_thrust, 0.98 * reach, 0.98 * gup[share]) if cfg.min_collective_thrust > 0 else -BIG
 
         # ---- joint limits through acceleration bounds
         h = cfg.joint_limit_horizon
@@ -416,9 +420,25 @@ class WbcBuilder:
         for i in active:
             foot = feet[i]
             K[r:r + 3] = sq["contact"] * foot["Jc"]
-            kk[r:r + 3] = sq["contact"] * (-foot["contact_drift"] - cfg.contact_kv * (foot["Jc"] @ s.v))
+            # damp the contact point's tangential velocity (slip); the ground, not the QP, stops its normal motion:
+            # asking for -kv v_n at a touchdown would ask the legs for an impact-sized push
+            vc = foot["Jc"] @ s.v
+            R = _EYE if refs.contact_rotation is None else refs.contact_rotation.get(SIDES[i], _EYE)
+            normal = R[:, 2]
+            vt = vc - (normal @ vc) * normal
+            kk[r:r + 3] = sq["contact"] * (-foot["contact_drift"] - cfg.contact_kv * vt)
             tasks[f"contact_{SIDES[i]}"] = (slice(r, r + 3), w["contact"])
             r += 3
+        if w.get("spring_damping", 0.0) > 0:
+            # a landing foot's spring, pushed by the leg's momentum, overshoots far past its static compression and
+            # throws the body up (the spring force is passive: no single tick can cancel it); the legs damp it
+            for i in active:
+                vi = self.spring_v[i]
+                K[r, :] = 0.0
+                K[r, vi] = sq["spring_damping"]
+                kk[r] = sq["spring_damping"] * (-cfg.spring_kd * s.v[vi])
+                tasks[f"spring_damping_{SIDES[i]}"] = (slice(r, r + 1), w["spring_damping"])
+                r += 1
         a_com = refs.com_acceleration + cfg.com_kp * (refs.com - s.com) + cfg.com_kd * (refs.com_velocity - s.com_velocity)
         K[r:r + 3] = sq["com"] * s.J_com
         kk[r:r + 3] = sq["com"] * (a_com - s.com_drift)
@@ -462,8 +482,15 @@ class WbcBuilder:
         tasks["thrust_effort"] = (None, w["thrust_effort"])
         tasks["thrust_smoothness"] = (None, w["thrust_smoothness"])
         tasks["force_regularization"] = (None, w["force_regularization"])
-        if w.get("thrust_net_horizontal", 0.0) > 0:
-            tasks["thrust_net_horizontal"] = (None, w["thrust_net_horizontal"])
+        wh = w.get("thrust_net_horizontal", 0.0)
+        if wh > 0 and active:
+            # with a foot down, the fans' net horizontal force (t_x,L + t_x,R)^2 is penalised: the gimbals may
+            # turn the body (opposite tilts, yaw) but not push it along, which the LIP planner does not model
+            H[20, 20] += wh
+            H[22, 22] += wh
+            H[20, 22] += wh
+            H[22, 20] += wh
+            tasks["thrust_net_horizontal"] = (None, wh)
 
         return WbcProblem(H=H, g=g, A=G[:n_eq], b=glo[:n_eq], C=G[n_eq:], l=glo[n_eq:], u=gup[n_eq:], lb=lb, ub=ub,
                           eq_rows=self.eq_rows, in_rows=self.in_rows, tasks=tasks, task_rows=(Kr, kr),

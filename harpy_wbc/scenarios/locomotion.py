@@ -1,0 +1,349 @@
+"""Scenarios of thruster-assisted locomotion: the full stack in MuJoCo, pitch and yaw free.
+
+Each tick: the :class:`~harpy_wbc.locomotion.walker.Walker` re-solves the CasADi MPC on the
+thruster-augmented LIP (footholds, fan forces), turns it into swing curves, contact ramps, a CoM and a
+thrust reference; before the walk the ERG (:class:`~harpy_wbc.governor.erg.ComGovernor`) governs the
+CoM's weight shift onto the first stance foot; the whole-body QP allocates joint torques and thrust
+under friction, torque, thrust, lag and joint limits. A :class:`~harpy_wbc.wbc.controller.FanMonitor`
+finds a failed fan from the measured thrust. Every criterion is judged from MuJoCo's state and contact
+forces (:mod:`harpy_wbc.metrics`).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from harpy_wbc.governor.erg import ComGovernor
+from harpy_wbc.locomotion.walker import Walker, WalkerConfig
+from harpy_wbc.model.robot import load_harpy
+from harpy_wbc.scenarios.base import Key, Scenario, ScenarioSetup
+from harpy_wbc.sim.imu import ImuNoise
+from harpy_wbc.sim.plant import HarpyPlant, PlantConfig
+from harpy_wbc.sim.terrain import Terrain
+from harpy_wbc.wbc.controller import WbcController
+from harpy_wbc.wbc.problem import WbcConfig
+
+GRAVITY = 9.81
+START_TIME = 0.5  # s: the robot stands (and shifts its weight) before its first step
+# without fans the lateral sway must be caught by the feet alone: narrower, slower steps (measured: with the
+# default 0.25 s swings the legs alone fall within 6 s in place; with these they step in place for 10 s)
+LEGS_ONLY_GAIT = {"swing_time": 0.3, "double_support_time": 0.1, "step_width": 0.07}
+
+
+class StandPhaseGovernor:
+    """The ERG on the CoM reference while the walker stands (the weight shift is a reference step);
+    once it walks, its CoM reference is the measured state and the MPC's plan, passed through."""
+
+    def __init__(self, governor: ComGovernor, walker: Walker):
+        self.governor, self.walker = governor, walker
+
+    def __call__(self, t, state, refs):
+        if self.walker.phase == "stand":
+            return self.governor(t, state, refs)
+        return refs
+
+
+class WalkingController(WbcController):
+    """The whole-body controller driven by a walker; its log carries the walker's phase and plan."""
+
+    def __init__(self, robot, walker: Walker, config: WbcConfig, governor=None):
+        super().__init__(robot, walker, config, governor=governor)
+        self.walker = walker
+
+    @property
+    def mpc_failures(self) -> int:
+        return self.walker.mpc.failures if self.walker.mpc is not None else 0
+
+    def __call__(self, m):
+        command = super().__call__(m)
+        plan = self.walker.plan
+        if plan is not None and len(plan.footholds):
+            foothold = self.walker._to_world(plan.footholds[0])
+            self.log["capture_x"], self.log["capture_y"] = float(foothold[0]), float(foothold[1])
+        return command
+
+
+def walking_setup(params: dict, seed: int, *, terrain: Terrain | None = None, walker: dict | None = None,
+                  thrusters: bool = True, relief_thrust: float = 0.0, planner_gravity: float = GRAVITY,
+                  thrust_share: float = 0.4, success=None, extra=None, travel=(1.0, 0.0), fail=None,
+                  make_walker=Walker, monitor=None) -> ScenarioSetup:
+    """Plant, walker, governor and whole-body QP for a walking scenario.
+
+    Args:
+        terrain: the world (flat by default), known to the walker.
+        walker: :class:`WalkerConfig` fields.
+        thrusters: off: the QP and the MPC get no thrust at all (the legs and the capture point alone).
+        relief_thrust: N the fans carry on top of the plan, as a lower bound of the QP's collective.
+        planner_gravity: the gravity the MPC and the walker assume (m/s^2).
+        thrust_share: the MPC's fans may carry at most this fraction of the (planner's) weight.
+        fail: (side, time) of a fan failure in the plant.
+        make_walker: ``(robot, config, terrain=...) -> Walker`` (a :class:`~harpy_wbc.locomotion.jump.JumpWalker`, say).
+        monitor: called with the plant after every tick.
+    """
+    robot = load_harpy()
+    plant = HarpyPlant(PlantConfig(drive_mode="torque", terrain=terrain or Terrain(), imu_noise=ImuNoise(0, 0, 0, 0),
+                                   seed=seed), robot)
+    plant.reset()
+    if fail is not None:
+        plant.thrusters.fail(*fail)
+    weight = robot.mass * GRAVITY
+    gait = {} if thrusters else LEGS_ONLY_GAIT
+    walker_config = WalkerConfig(start_time=START_TIME, gravity=planner_gravity, relief_thrust=relief_thrust,
+                                 max_collective_fraction=thrust_share if thrusters else 0.0, **{**gait, **(walker or {})})
+    walk = make_walker(robot, walker_config, terrain=plant.config.terrain)
+    cap = min(1.0, (relief_thrust + thrust_share * robot.mass * planner_gravity) / weight + 0.1)
+    config = WbcConfig(dt=plant.config.control_dt, max_thrust_fraction=cap if thrusters else 0.0, use_thrusters=thrusters,
+                       min_collective_thrust=relief_thrust)
+    config.weights["thrust_net_horizontal"] = 10.0
+    config.weights["thrust_effort"] = 1.0  # the fans cost about 0.5 kW at 10 N: ask the legs first
+    governor = StandPhaseGovernor(ComGovernor.for_robot(robot, config), walk)
+    controller = WalkingController(robot, walk, config, governor=governor)
+    nominal = float(robot.q_neutral[2])
+
+    def extra_metrics(log) -> dict:
+        out = {"steps": walk.steps, "late_touchdowns": walk.late_touchdowns,
+               "mean_thrust_n": round(float(np.mean(log.thrust.sum(axis=1))), 2)}
+        if extra is not None:
+            out.update(extra(log, walk, controller))
+        return out
+
+    return ScenarioSetup(plant, controller, success or (lambda log, m: not m["fell"]), nominal,
+                         travel_direction=travel, walk_start=START_TIME, extra_metrics=extra_metrics, monitor=monitor)
+
+
+def _speed_ok(measured: float, commanded: float) -> bool:
+    if commanded < 0.05:
+        return abs(measured) <= 0.05
+    return abs(measured - commanded) <= 0.2 * commanded
+
+
+def _late(log, seconds: float):
+    return log.t >= log.t[-1] - seconds
+
+
+# ------------------------------------------------------------------------------------------------- walk
+def build_walk(params: dict, seed: int) -> ScenarioSetup:
+    heading = math.radians(params["heading_deg"])
+
+    def success(log, m) -> bool:
+        return (not m["fell"]) and _speed_ok(m["mean_speed_mps"], params["speed"])
+
+    return walking_setup(params, seed, walker={"speed": params["speed"], "heading": heading,
+                                               "swing_time": params["swing_time"]},
+                         thrusters=params["thrusters"], thrust_share=params["thrust_share"], success=success,
+                         travel=(math.cos(heading), math.sin(heading)))
+
+
+WALK = Scenario(
+    name="walk",
+    summary="walk at a commanded speed on flat ground: MPC -> ERG -> whole-body QP, pitch and yaw free",
+    keys=(
+        Key("speed", 0.5, "commanded walking speed along the heading (m/s)", 0.0, 1.5),
+        Key("heading_deg", 0.0, "direction of the walk and of the torso (deg, 0 = +x)", -180.0, 180.0),
+        Key("swing_time", 0.25, "duration of a swing (s); a double support of 0.05 s follows each", 0.2, 0.6),
+        Key("thrust_share", 0.4, "the MPC's fans may carry at most this fraction of the weight", 0.0, 0.9),
+        Key("thrusters", True, "off: legs and capture point alone"),
+    ),
+    build=build_walk,
+    duration=20.0,
+    success_doc="no fall, and the mean speed since the first step within 20 % of the command (within 0.05 m/s of "
+                "zero when stepping in place)",
+    script="scenarios/walk.py",
+)
+
+
+# ------------------------------------------------------------------------------------------------- push
+def build_push(params: dict, seed: int) -> ScenarioSetup:
+    def extra(log, walk, controller) -> dict:
+        late = _late(log, 1.0)
+        end_speed = float(np.linalg.norm(log.v[late, :2], axis=1).mean())
+        return {"impulse_ns": params["impulse_ns"], "end_speed_mps": round(end_speed, 4)}
+
+    def success(log, m) -> bool:
+        m["recovered"] = (not m["fell"]) and m["end_speed_mps"] < 0.3
+        return m["recovered"]
+
+    setup = walking_setup(params, seed, walker={"speed": 0.0}, thrusters=params["thrusters"], success=success,
+                          extra=extra)
+    if params["impulse_ns"] > 0:
+        angle = math.radians(params["direction_deg"])
+        setup.plant.add_impulse(params["push_time"], params["impulse_ns"] * np.array([math.cos(angle), math.sin(angle), 0.0]))
+    return setup
+
+
+PUSH = Scenario(
+    name="push",
+    summary="walking in place, an impulse on the base; thrusters on (with the legs) or off (legs and capture point)",
+    keys=(
+        Key("impulse_ns", 2.0, "impulse on the base (N s)", 0.0, 20.0),
+        Key("direction_deg", 0.0, "direction of the push in the ground plane (deg, 0 forward, 90 left)", -180.0, 180.0),
+        Key("push_time", 3.0, "time of the push (s)", 1.0, 30.0),
+        Key("thrusters", True, "off: the legs and the capture point alone"),
+    ),
+    build=build_push,
+    duration=7.0,
+    success_doc="recovered: no fall, and the base slower than 0.3 m/s over the last second",
+    script="scenarios/push.py",
+)
+
+
+# ------------------------------------------------------------------------------------------------- lunar
+def build_lunar(params: dict, seed: int) -> ScenarioSetup:
+    fraction = params["gravity_fraction"]
+    robot_mass = load_harpy().mass
+    relief = (1.0 - fraction) * robot_mass * GRAVITY
+    target = fraction * GRAVITY
+    swing = 0.3 / fraction**0.25  # a slower pendulum takes slower steps
+
+    def extra(log, walk, controller) -> dict:
+        walking = log.t >= START_TIME + 1.0
+        support = log.foot_force[walking, :, 2].sum(axis=1)  # what the ground carries, from MuJoCo's contacts
+        g_eff = float(support.mean()) / robot_mass
+        return {"target_gravity_mps2": round(target, 4), "effective_gravity_mps2": round(g_eff, 4),
+                "gravity_error_fraction": round(abs(g_eff - target) / target, 4),
+                "relief_thrust_n": round(relief, 2)}
+
+    def success(log, m) -> bool:
+        return (not m["fell"]) and m["gravity_error_fraction"] <= 0.05
+
+    return walking_setup(params, seed, walker={"speed": params["speed"], "swing_time": swing, "double_support_time": 0.15,
+                                               "step_height": 0.05},
+                         relief_thrust=relief, planner_gravity=target, thrust_share=0.4, success=success, extra=extra)
+
+
+LUNAR = Scenario(
+    name="lunar",
+    summary="the fans cancel 1 - gravity_fraction of the weight while walking; the planner uses the effective gravity",
+    keys=(
+        Key("gravity_fraction", 0.17, "gravity left for the legs to carry (0.17: the LLRV cancelled 83 %)", 0.1, 1.0),
+        Key("speed", 0.2, "commanded walking speed (m/s)", 0.0, 1.0),
+    ),
+    build=build_lunar,
+    duration=10.0,
+    success_doc="no fall, and the effective gravity (mean ground support / mass, from MuJoCo's contact forces) "
+                "within 5 % of gravity_fraction x 9.81",
+    script="scenarios/lunar.py",
+)
+
+
+# ------------------------------------------------------------------------------------------------- thruster failure
+def build_failure(params: dict, seed: int) -> ScenarioSetup:
+    side = params["fail"]
+
+    def extra(log, walk, controller) -> dict:
+        j = 0 if side == "left" else 1
+        found = controller.fans.failure_time[j]
+        after = log.t >= params["fail_time"] + 1.0
+        distance_after = float(log.q[-1, 0] - log.q[after, 0][0]) if after.any() else 0.0
+        return {"failed_fan": side, "detected_after_s": None if found is None else round(found - params["fail_time"], 4),
+                "distance_after_failure_m": round(distance_after, 4)}
+
+    return walking_setup(params, seed, walker={"speed": params["speed"]}, fail=(side, params["fail_time"]), extra=extra)
+
+
+THRUSTER_FAILURE = Scenario(
+    name="thruster-failure",
+    summary="one fan stops while walking; the controller notices from the measured thrust and walks on",
+    keys=(
+        Key("fail", "left", "which fan fails", choices=("left", "right")),
+        Key("fail_time", 3.0, "when it fails (s)", 0.5, 30.0),
+        Key("speed", 0.3, "commanded walking speed (m/s)", 0.0, 1.0),
+    ),
+    build=build_failure,
+    duration=10.0,
+    success_doc="no fall",
+    script="scenarios/thruster_failure.py",
+)
+
+
+# ------------------------------------------------------------------------------------------------- slope
+SLOPE_START_X = 0.6
+
+
+def build_slope(params: dict, seed: int) -> ScenarioSetup:
+    angle = math.radians(params["slope_deg"])
+
+    def extra(log, walk, controller) -> dict:
+        x = log.q[:, 0]
+        along = max(float(x.max()) - SLOPE_START_X, 0.0) / math.cos(angle)
+        return {"slope_deg": params["slope_deg"], "distance_along_slope_m": round(along, 4)}
+
+    def success(log, m) -> bool:
+        return (not m["fell"]) and m["distance_along_slope_m"] >= 2.0
+
+    return walking_setup(params, seed, terrain=Terrain(slope_deg=params["slope_deg"], slope_start_x=SLOPE_START_X),
+                         walker={"speed": params["speed"]}, thrust_share=params["thrust_share"], success=success,
+                         extra=extra)
+
+
+SLOPE = Scenario(
+    name="slope",
+    summary="walk up a slope; the friction cones turn with the ground, thrust helps where friction alone cannot",
+    keys=(
+        Key("slope_deg", 15.0, "the slope's angle (deg, uphill along +x from x = 0.6 m)", 0.0, 50.0),
+        Key("speed", 0.3, "commanded walking speed (m/s)", 0.0, 1.0),
+        Key("thrust_share", 0.5, "the MPC's fans may carry at most this fraction of the weight", 0.0, 0.9),
+    ),
+    build=build_slope,
+    duration=14.0,
+    success_doc="at least 2 m travelled along the slope without falling",
+    script="scenarios/slope.py",
+)
+
+
+# ------------------------------------------------------------------------------------------------- jump
+BOX_FRONT_X = 1.2  # m
+
+
+def build_jump(params: dict, seed: int) -> ScenarioSetup:
+    from harpy_wbc.locomotion.jump import JumpConfig, JumpWalker
+    from harpy_wbc.sim.terrain import Box
+
+    h, d = params["obstacle_height_m"], params["obstacle_depth_m"]
+    box = Box(center=(BOX_FRONT_X + d / 2, 0.0, h / 2), size=(d, 1.0, h), name="obstacle")
+    jump = JumpConfig(takeoff_x=BOX_FRONT_X - 0.32, flight_distance=0.32 + d + 0.38, obstacle_top=h,
+                      flight_time=params["flight_time"])
+    touched = {"box": False}
+
+    def monitor(plant) -> None:
+        if not touched["box"] and plant.robot_touches("obstacle"):
+            touched["box"] = True
+
+    def extra(log, walk, controller) -> dict:
+        landed = walk.landing_time
+        out = {"obstacle_height_m": h, "cleared": walk.jumped and not touched["box"],
+               "takeoff_time_s": None if walk.takeoff_time is None else round(walk.takeoff_time, 3),
+               "landing_time_s": None if landed is None else round(landed, 3), "landing_peak_grf_n": None,
+               "walking_after_landing": False}
+        if landed is not None:
+            window = (log.t >= landed) & (log.t <= landed + 0.3)
+            out["landing_peak_grf_n"] = round(float(log.foot_force[window, :, 2].sum(axis=1).max()), 2)
+            later = log.t >= landed + 1.0
+            out["walking_after_landing"] = bool(later.any()) and walk.steps >= 2
+        return out
+
+    def success(log, m) -> bool:
+        return m["cleared"] and m["landing_time_s"] is not None and m["walking_after_landing"] and not m["fell"]
+
+    return walking_setup(params, seed, terrain=Terrain(boxes=[box]), walker={"speed": params["speed"]}, success=success,
+                         extra=extra, monitor=monitor,
+                         make_walker=lambda robot, config, terrain: JumpWalker(robot, config, jump, terrain=terrain))
+
+
+JUMP = Scenario(
+    name="jump",
+    summary="walk up to a box, jump over it with legs and fans together, land, walk on",
+    keys=(
+        Key("obstacle_height_m", 0.5, "the box's height (m)", 0.05, 1.5),
+        Key("obstacle_depth_m", 0.2, "the box's depth along the walk (m)", 0.05, 1.0),
+        Key("flight_time", 1.2, "time from launch to landing (s)", 0.6, 3.0),
+        Key("speed", 0.3, "walking speed before and after (m/s)", 0.1, 1.0),
+    ),
+    build=build_jump,
+    duration=8.0,
+    success_doc="cleared (no contact with the box), landed, and still walking (not fallen, two more steps) 1 s "
+                "after the landing",
+    script="scenarios/jump.py",
+)
