@@ -76,6 +76,8 @@ class WalkerConfig:
     gravity: float = 9.81  # m/s^2, what the planner assumes (the lunar scenario lowers it)
     relief_thrust: float = 0.0  # N, a collective the fans carry on top of the plan (the lunar scenario's)
     first_stance: str = "left"
+    on_fan_failure: dict | None = None  # WalkerConfig fields to switch to when a fan fails (a legs-first gait)
+    fan_ramp_down: float = 0.0  # s: after a fan fails, the other one's thrust is ramped to 0 over this (0: kept)
     step_width: float | None = 0.1  # m, the feet's nominal lateral offset from the CoM; None: the stance's half-width
     double_support_gain: float = 15.0  # 1/s: in double support the CoM accelerates toward the commanded speed
     speed_integral_gain: float = 0.5  # 1/s: the speed handed to the MPC integrates the speed error
@@ -180,6 +182,36 @@ class Walker:
                               thrust_now=thrust_now, lane=self.lane, disturbance=self.disturbance)
         return plan
 
+    def _on_fan_failure(self, failed) -> None:
+        """Replan without the failed fan; switch to the ``on_fan_failure`` gait (the MPC is rebuilt for its
+        step time, once)."""
+        c = self.cfg
+        if c.on_fan_failure:
+            for name, value in c.on_fan_failure.items():
+                setattr(c, name, value)
+            half_width = c.step_width if c.step_width is not None else self.mpc_config.nominal_width
+            self.mpc_config.step_time = c.swing_time + c.double_support_time
+            self.mpc_config.nominal_width = half_width
+            self.mpc_config.max_width = half_width + 0.1
+            self.mpc_config.min_width = max(half_width - 0.05, 0.04)
+            fan_max = self.mpc.fan_max.copy()
+            self.mpc = LipMpc(self.lip, self.mpc_config)
+            self.mpc.fan_max[:] = fan_max
+        for j in range(2):
+            if failed[j]:
+                self.mpc.fan_max[j] = 0.0
+        self.mpc.reset()
+        self._next_mpc = -math.inf
+        self._failure_time = self._last_t
+
+    def _fan_ramp(self, t: float) -> float | None:
+        """After a fan failure with ``fan_ramp_down``: the fraction (1 -> 0) of thrust the other fan keeps."""
+        c = self.cfg
+        start = getattr(self, "_failure_time", None)
+        if start is None or c.fan_ramp_down <= 0:
+            return None
+        return max(0.0, 1.0 - (t - start) / c.fan_ramp_down)
+
     def _observe(self, t: float, state: RobotState, thrust) -> None:
         """Update the disturbance estimate from the CoM's measured velocity change over the last tick."""
         c = self.cfg
@@ -234,11 +266,7 @@ class Walker:
             self.phase, self.stance, self.touchdown_time = "double", c.first_stance, t
         failed = getattr(state, "fan_failed", (False, False))
         if any(failed[j] and self.mpc.fan_max[j] > 0 for j in range(2)):  # a fan died: plan without it, now
-            for j in range(2):
-                if failed[j]:
-                    self.mpc.fan_max[j] = 0.0
-            self.mpc.reset()
-            self._next_mpc = -math.inf
+            self._on_fan_failure(failed)
         thrust_now = np.maximum(thrust_now - 0.5 * c.relief_thrust, 0.0)  # the plan's share of what the fans make
         self._observe(t, state, thrust_now)
         if self._last_t is not None and c.speed_integral_gain > 0:
@@ -295,6 +323,13 @@ class Walker:
         com_velocity = np.array([state.com_velocity[0], state.com_velocity[1], 0.0])
         refs = References(com=com, com_velocity=com_velocity, com_acceleration=np.array([accel[0], accel[1], 0.0]),
                           base_rotation=self.base_rotation, posture=self.posture, contact=contact, swing=swing_refs)
+        ramp = self._fan_ramp(t)
+        if ramp is not None:  # the surviving fan winds down: cap the collective, and plan with what is left
+            max_thrust = self.robot.params.thruster.max_thrust
+            self.mpc.fan_max[:] = [0.0 if failed[j] else ramp * max_thrust for j in range(2)]
+            if getattr(self, "_failure_thrust", None) is None:
+                self._failure_thrust = float(np.sum(state.thrust))
+            refs.max_thrust_fraction = ramp * self._failure_thrust / (self.robot.mass * 9.81) + 1e-3
         refs.thrust_ref = np.array([[0.0, f[0]], [0.0, f[1]]]) + 0.5 * c.relief_thrust * np.array([[0.0, 1.0], [0.0, 1.0]])
         if self.terrain.slope_deg != 0.0:
             refs.contact_rotation = {side: self.terrain.normal_rotation(*state.foot[f"{side}_foot"]["position"][:2])

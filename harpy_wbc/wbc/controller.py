@@ -30,7 +30,7 @@ from harpy_wbc.wbc.state import RobotState
 
 
 class FanMonitor:
-    """Finds a failed fan from the measured thrust.
+    r"""Finds a failed fan from the measured thrust.
 
     Each fan's lag model runs open loop on the commands, :math:`\hat T_{k+1} = \beta \hat T_k + (1 - \beta) T_{cmd,k}`,
     re-synchronised to the measurement while the two agree; a fan that makes ``tolerance`` N (or 30 %)
@@ -105,6 +105,7 @@ class WbcController:
         self._last_command: Command | None = None
         self._gimbal = np.zeros(2)
         self.fans = FanMonitor(self.builder.beta)
+        self.stop_both_fans_on_failure = False
         self.log: dict = {}
         self.timing: dict = {}
 
@@ -112,9 +113,12 @@ class WbcController:
         t0 = perf_counter()
         state = self.state.update(m.q, m.v)
         state.thrust = np.asarray(m.thrust, dtype=float)  # what the fans make now (N), measured
-        state.fan_failed = self.fans.failed  # fans the monitor found failed (the reference source may replan)
-        for j, failed in enumerate(self.fans.failed):
-            self.builder.fan_enabled[j] = not failed
+        failed = list(self.fans.failed)
+        if self.stop_both_fans_on_failure and any(failed):
+            failed = [True, True]  # one fan alone rolls the body: stop the other one too
+        state.fan_failed = failed  # fans out of use (the reference source replans without them)
+        for j in range(2):
+            self.builder.fan_enabled[j] = not failed[j]
         t1 = perf_counter()
         refs = self.reference(m.t, state)
         if self.governor is not None:

@@ -400,7 +400,7 @@ class WbcBuilder:
         gup[share] = cap if active else BIG
         # a required collective (the lunar scenario's weight relief), no more than the fans can reach this tick
         enabled = self.fan_enabled
-        reach = sum((beta * mags[j] + (1.0 - beta) * self.t_max) * math.cos(self.gimbal) for j in range(2) if enabled[j])
+        reach = sum((beta * mags[j] + (1.0 - beta) * self.t_max) * float(self._chord_cos.min()) for j in range(2) if enabled[j])
         glo[share] = min(cfg.min_collective_thrust, 0.98 * reach, 0.98 * gup[share]) if cfg.min_collective_thrust > 0 else -BIG
 
         # ---- joint limits through acceleration bounds

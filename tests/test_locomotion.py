@@ -1,0 +1,115 @@
+"""Locomotion: the walker's pieces against closed forms, and shortened scenario runs judged from MuJoCo."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from harpy_wbc import scenarios
+from harpy_wbc.errors import ParameterError
+from harpy_wbc.locomotion.walker import WalkerConfig
+from harpy_wbc.mpc.lip_mpc import LipMpc, MpcConfig
+from harpy_wbc.reduced.lip import ThrusterLip
+from harpy_wbc.sim.terrain import Terrain
+from harpy_wbc.wbc.controller import FanMonitor
+
+
+def test_walker_config_rejects_bad_values():
+    with pytest.raises(ParameterError, match="speed"):
+        WalkerConfig(speed=5.0)
+    with pytest.raises(ParameterError, match="swing_time"):
+        WalkerConfig(swing_time=0.0)
+    with pytest.raises(ParameterError, match="first_stance"):
+        WalkerConfig(first_stance="middle")
+
+
+def test_fans_behind_the_com_shift_the_pivot_back():
+    """Lift F at a longitudinal offset e moves the LIP's pivot by F e / (m g_eff) (here e < 0: back)."""
+    lip = ThrusterLip(mass=4.0, z_c=0.5, arm=0.26, fan_x=-0.025)
+    f = 10.0
+    g_eff = 9.81 - 2 * f / 4.0
+    np.testing.assert_allclose(lip.pivot_shift(f, f)[0], 2 * f * -0.025 / (4.0 * g_eff))
+    # over a fixed foot the CoM then accelerates forward, as omega^2 (c - p')
+    a = lip.acceleration([0.0, 0.0], [0.0, 0.0], f, f)
+    assert a[0] > 0
+
+
+def test_mpc_disturbance_is_a_pivot_shift():
+    """A constant disturbance acceleration d in the MPC's rollout equals moving every pivot by -d / omega^2."""
+    lip = ThrusterLip(mass=4.0, z_c=0.5, arm=0.26)
+    mpc = LipMpc(lip, MpcConfig(form="nonlinear"))
+    N = mpc.N
+    x0 = np.array([0.0, 0.0, 0.3, 0.0])
+    piv = np.zeros(2 * N)
+    thr = np.zeros(2 * N)
+    d = np.array([0.4, -0.2])
+    w2 = lip.omega() ** 2
+    with_d = np.array(mpc._rollout(np.concatenate([x0, d]), piv, thr)).ravel()
+    shifted = np.concatenate([np.full(N, -d[0] / w2), np.full(N, -d[1] / w2)])
+    moved = np.array(mpc._rollout(np.concatenate([x0, [0.0, 0.0]]), piv + shifted, thr)).ravel()
+    np.testing.assert_allclose(with_d, moved, atol=1e-12)
+
+
+def test_fan_monitor_finds_a_dead_fan_and_spares_a_healthy_one():
+    beta = np.exp(-0.002 / 0.1)
+    monitor = FanMonitor(beta)
+    thrust = np.array([10.0, 10.0])
+    for k in range(200):  # both fans follow a 20 N command through their lag; the left dies at tick 100
+        command = np.array([20.0, 20.0])
+        monitor.update(k * 0.002, thrust, command)
+        thrust = beta * thrust + (1 - beta) * command
+        if k >= 100:
+            thrust[0] = 0.0
+    assert monitor.failed == [True, False]
+    assert monitor.failure_time[0] == pytest.approx(101 * 0.002 + 9 * 0.002, abs=0.003)
+
+
+def test_slope_contact_frames_turn_with_the_ground():
+    terrain = Terrain(slope_deg=20.0, slope_start_x=0.5)
+    np.testing.assert_allclose(terrain.normal_rotation(0.0), np.eye(3))
+    R = terrain.normal_rotation(1.0)
+    np.testing.assert_allclose(R @ R.T, np.eye(3), atol=1e-12)
+    # the normal is perpendicular to the slope's surface direction
+    along = np.array([np.cos(np.radians(20)), 0.0, np.sin(np.radians(20))])
+    assert abs(R[:, 2] @ along) < 1e-12 and R[2, 2] > 0
+    assert terrain.height(1.5) == pytest.approx(np.tan(np.radians(20.0)))
+
+
+def _check_common(m):
+    assert m["limit_violations"] == 0, m
+    assert not m["fell"], m
+
+
+def test_walk_holds_its_commanded_speed():
+    m = scenarios.run("walk", {"speed": 0.3}, duration=6.0).metrics
+    _check_common(m)
+    assert m["success"], m
+    assert m["max_foot_slip_m"] < 0.03, m
+    assert m["thrust_energy_j"] > 0 and m["cost_of_transport"] is not None
+
+
+def test_push_with_the_fans_is_recovered():
+    m = scenarios.run("push", {"impulse_ns": 2.0, "push_time": 2.0}, duration=4.5).metrics
+    _check_common(m)
+    assert m["recovered"] and m["success"], m
+
+
+def test_lunar_walk_feels_a_sixth_of_gravity():
+    """The ground carries (from MuJoCo's contact forces) about a sixth of the weight: the fans the rest."""
+    m = scenarios.run("lunar", {"gravity_fraction": 0.17}, duration=5.0).metrics
+    _check_common(m)
+    assert m["gravity_error_fraction"] <= 0.05, m
+    assert m["mean_thrust_n"] == pytest.approx(m["relief_thrust_n"], rel=0.1)
+
+
+def test_a_dead_fan_is_found_within_tens_of_milliseconds():
+    m = scenarios.run("thruster-failure", {"fail_time": 2.0}, duration=2.5).metrics
+    assert m["limit_violations"] == 0
+    assert m["detected_after_s"] is not None and m["detected_after_s"] < 0.05, m
+
+
+def test_locomotion_scenarios_reject_bad_keys():
+    with pytest.raises(ParameterError, match="slope_deg"):
+        scenarios.run("slope", {"slope_deg": "90"})
+    with pytest.raises(ParameterError, match="fail"):
+        scenarios.run("thruster-failure", {"fail": "middle"})
