@@ -38,11 +38,19 @@ nav:
       - The simulated plant: plant.md
       - The whole-body QP and the ERG: wbc.md
       - The thruster-augmented LIP and its MPC: mpc.md
+      - "Locomotion: MPC -> walker -> QP": locomotion.md
       - Visual checks: visual.md
   - Scenarios:
       - drop-walk: scenarios/drop-walk.md
       - trot-capture: scenarios/trot-capture.md
       - stand: scenarios/stand.md
+      - Locomotion results: scenarios/locomotion.md
+      - walk: scenarios/walk.md
+      - slope: scenarios/slope.md
+      - jump: scenarios/jump.md
+      - push: scenarios/push.md
+      - lunar: scenarios/lunar.md
+      - thruster-failure: scenarios/thruster-failure.md
   - Command line and metrics: cli.md
   - Benchmarks: bench.md
   - API reference: api.md

@@ -15,17 +15,23 @@ from harpy_wbc.viz.plots import write_plots
 from harpy_wbc.viz.replay import write_replay
 
 DOCS = Path(__file__).resolve().parents[1] / "docs"
-RUNS = {
-    "drop-walk": ("drop-walk", {}),
-    "trot-capture": ("trot-capture", {"push_ns": 1.5}),
-    "stand": ("stand", {"push_ns": 2.0}),
+RUNS = {  # name: (scenario, overrides, duration or None for the scenario's own)
+    "drop-walk": ("drop-walk", {}, None),
+    "trot-capture": ("trot-capture", {"push_ns": 1.5}, None),
+    "stand": ("stand", {"push_ns": 2.0}, None),
+    "walk": ("walk", {"speed": 0.5}, 8.0),
+    "slope": ("slope", {"slope_deg": 10.0}, None),
+    "jump": ("jump", {"obstacle_height_m": 0.5}, 6.5),
+    "push": ("push", {"impulse_ns": 3.0}, None),
+    "lunar": ("lunar", {"gravity_fraction": 0.17}, 6.0),
+    "thruster-failure": ("thruster-failure", {"fail": "left"}, 6.0),
 }
 
 
 def main(names) -> int:
     for name in names or RUNS:
-        scenario, overrides = RUNS[name]
-        result = scenarios.run(scenario, overrides)
+        scenario, overrides, duration = RUNS[name]
+        result = scenarios.run(scenario, overrides, duration=duration)
         write_plots(result, DOCS / "figures" / name)
         with contextlib.redirect_stdout(io.StringIO()):
             write_replay(result, DOCS / "replays" / f"{name}.html")

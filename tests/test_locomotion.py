@@ -113,3 +113,18 @@ def test_locomotion_scenarios_reject_bad_keys():
         scenarios.run("slope", {"slope_deg": "90"})
     with pytest.raises(ParameterError, match="fail"):
         scenarios.run("thruster-failure", {"fail": "middle"})
+
+
+def test_a_robot_touching_a_box_is_seen_from_the_contacts():
+    """The jump's ``cleared`` comes from MuJoCo's contacts: a box under the left foot is touched, a box
+    a metre away is not."""
+    from harpy_wbc.sim.plant import HarpyPlant, PlantConfig
+    from harpy_wbc.sim.terrain import Box
+
+    for x, touching in ((0.0, True), (1.0, False)):
+        plant = HarpyPlant(PlantConfig(terrain=Terrain(boxes=[Box(center=(x, 0.15, 0.0), size=(0.1, 0.1, 0.02),
+                                                                      name="obstacle")])))
+        plant.reset()
+        for _ in range(5):
+            plant.step(plant._command)
+        assert plant.robot_touches("obstacle") is touching

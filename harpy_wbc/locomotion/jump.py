@@ -46,7 +46,7 @@ class JumpConfig:
     clearance: float = 0.06  # m above the obstacle's top
     tuck_depth: float = 0.30  # m: the feet below the CoM at mid-flight
     tuck_back: float = 0.15  # m: the feet behind the CoM at mid-flight (see the module doc)
-    launch_time: float = 0.25  # s
+    launch_time: float = 0.35  # s
     flight_time: float = 1.2  # s
 
 
@@ -98,9 +98,9 @@ class JumpWalker(Walker):
         acc = np.array([ax, 0.0, float(self._z_acceleration.at_time(tau)[0])])
         contact = {s: 0.0 for s in SIDES}
         swing = {}
-        if tau < j.launch_time:  # launch: feet down, unloading
+        if tau < j.launch_time:  # launch: feet down, unloading over its last 0.1 s
             for s in SIDES:
-                contact[s] = max(0.0, 1.0 - tau / j.launch_time)
+                contact[s] = min(1.0, max(0.0, (j.launch_time - tau) / 0.1))
         else:
             self.phase = "flight"
             # the feet: tucked at mid-flight, back to the standing depth for the landing (a smooth bump)
@@ -130,15 +130,20 @@ class JumpWalker(Walker):
                 self._next_mpc = -math.inf
                 self._previous = None
                 self.disturbance[:] = 0.0
+        # the fans carry the flight: their feed-forward is the curve's vertical force, and the QP's thrust
+        # effort is lowered (their 0.1 s lag is why the launch spins them up while the feet are still down)
+        lift = 0.5 * self.robot.mass * (9.81 + acc[2])
         refs = References(com=com, com_velocity=vel, com_acceleration=acc, base_rotation=self.base_rotation,
-                          posture=self.posture, contact=contact, swing=swing, max_thrust_fraction=3.0)
+                          posture=self.posture, contact=contact, swing=swing, max_thrust_fraction=3.0,
+                          thrust_ref=np.array([[0.0, lift], [0.0, lift]]), thrust_effort=0.01)
         self.log = {"phase": 3.0}
         return refs
 
     def __call__(self, t: float, state: RobotState) -> References:
         if self.phase in ("launch", "flight"):
             return self._flight_refs(t, state)
-        if (not self.jumped and self.phase == "double" and self.mpc is not None
+        both_down = all(self.foot_clearance(state, s) < self.cfg.touch_tolerance for s in SIDES)
+        if (not self.jumped and self.phase == "double" and self.mpc is not None and both_down
                 and float(state.com[0]) >= self.jump.takeoff_x):
             self._start_launch(t, state)
             return self._flight_refs(t, state)

@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -47,6 +48,9 @@ from harpy_wbc.mpc.lip_mpc import LipMpc, MpcConfig, MpcPlan
 from harpy_wbc.reduced.lip import ThrusterLip
 from harpy_wbc.wbc.problem import References
 from harpy_wbc.wbc.state import RobotState
+
+if TYPE_CHECKING:
+    from harpy_wbc.sim.terrain import Terrain
 
 _OTHER = {"left": "right", "right": "left"}
 
@@ -104,7 +108,8 @@ class Walker:
         posture: the posture task's configuration (the standing one by default).
     """
 
-    def __init__(self, robot: HarpyModel, config: WalkerConfig | None = None, terrain=None, posture=None):
+    def __init__(self, robot: HarpyModel, config: WalkerConfig | None = None, terrain: "Terrain | None" = None,
+                 posture: np.ndarray | None = None):
         from harpy_wbc.sim.terrain import Terrain
 
         self.robot = robot

@@ -12,6 +12,7 @@ forces (:mod:`harpy_wbc.metrics`).
 from __future__ import annotations
 
 import math
+from typing import Callable
 
 import numpy as np
 
@@ -29,7 +30,7 @@ GRAVITY = 9.81
 START_TIME = 0.5  # s: the robot stands (and shifts its weight) before its first step
 # without fans the lateral sway must be caught by the feet alone: narrower, slower steps (measured: with the
 # default 0.25 s swings the legs alone fall within 6 s in place; with these they step in place for 10 s)
-LEGS_ONLY_GAIT = {"swing_time": 0.3, "double_support_time": 0.1, "step_width": 0.07}
+LEGS_ONLY_GAIT = {"swing_time": 0.3, "double_support_time": 0.1, "step_width": 0.07, "double_support_gain": 5.0}
 
 
 class StandPhaseGovernor:
@@ -59,16 +60,17 @@ class WalkingController(WbcController):
     def __call__(self, m):
         command = super().__call__(m)
         plan = self.walker.plan
-        if plan is not None and len(plan.footholds):
-            foothold = self.walker._to_world(plan.footholds[0])
+        if plan is not None and len(plan.footholds):  # logged, like the capture point, relative to the CoM
+            foothold = self.walker._to_world(plan.footholds[0]) - self.state.com[:2]
             self.log["capture_x"], self.log["capture_y"] = float(foothold[0]), float(foothold[1])
         return command
 
 
 def walking_setup(params: dict, seed: int, *, terrain: Terrain | None = None, walker: dict | None = None,
                   thrusters: bool = True, relief_thrust: float = 0.0, planner_gravity: float = GRAVITY,
-                  thrust_share: float = 0.4, success=None, extra=None, travel=(1.0, 0.0), fail=None,
-                  make_walker=Walker, monitor=None) -> ScenarioSetup:
+                  thrust_share: float = 0.4, success: Callable | None = None, extra: Callable | None = None,
+                  travel: tuple = (1.0, 0.0), fail: tuple | None = None, make_walker: Callable = Walker,
+                  monitor: Callable | None = None, net_horizontal_weight: float = 10.0) -> ScenarioSetup:
     """Plant, walker, governor and whole-body QP for a walking scenario.
 
     Args:
@@ -80,6 +82,7 @@ def walking_setup(params: dict, seed: int, *, terrain: Terrain | None = None, wa
         thrust_share: the MPC's fans may carry at most this fraction of the (planner's) weight.
         fail: (side, time) of a fan failure in the plant.
         make_walker: ``(robot, config, terrain=...) -> Walker`` (a :class:`~harpy_wbc.locomotion.jump.JumpWalker`, say).
+        net_horizontal_weight: the QP's penalty on the fans' net horizontal force with a foot down.
         monitor: called with the plant after every tick.
     """
     robot = load_harpy()
@@ -96,7 +99,7 @@ def walking_setup(params: dict, seed: int, *, terrain: Terrain | None = None, wa
     cap = min(1.0, (relief_thrust + thrust_share * robot.mass * planner_gravity) / weight + 0.1)
     config = WbcConfig(dt=plant.config.control_dt, max_thrust_fraction=cap if thrusters else 0.0, use_thrusters=thrusters,
                        min_collective_thrust=relief_thrust)
-    config.weights["thrust_net_horizontal"] = 10.0
+    config.weights["thrust_net_horizontal"] = net_horizontal_weight
     config.weights["thrust_effort"] = 1.0  # the fans cost about 0.5 kW at 10 N: ask the legs first
     governor = StandPhaseGovernor(ComGovernor.for_robot(robot, config), walk)
     controller = WalkingController(robot, walk, config, governor=governor)
@@ -282,7 +285,7 @@ def build_slope(params: dict, seed: int) -> ScenarioSetup:
 
     return walking_setup(params, seed, terrain=Terrain(slope_deg=params["slope_deg"], slope_start_x=SLOPE_START_X),
                          walker={"speed": params["speed"]}, thrust_share=params["thrust_share"], success=success,
-                         extra=extra)
+                         extra=extra, net_horizontal_weight=params["net_horizontal_weight"])
 
 
 SLOPE = Scenario(
@@ -292,6 +295,8 @@ SLOPE = Scenario(
         Key("slope_deg", 15.0, "the slope's angle (deg, uphill along +x from x = 0.6 m)", 0.0, 50.0),
         Key("speed", 0.3, "commanded walking speed (m/s)", 0.0, 1.0),
         Key("thrust_share", 0.5, "the MPC's fans may carry at most this fraction of the weight", 0.0, 0.9),
+        Key("net_horizontal_weight", 10.0, "the QP's penalty on the fans' net push along the ground (0: the gimbals "
+            "may push uphill)", 0.0, 1000.0),
     ),
     build=build_slope,
     duration=14.0,

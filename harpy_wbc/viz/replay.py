@@ -187,6 +187,15 @@ def write_replay(result, path: str | Path, fps: float = 30.0) -> Path:
     if log.has("capture") and np.any(np.isfinite(log.capture)):
         captures = log.com[:, :2] + np.nan_to_num(log.capture)  # the capture offsets are from the CoM
     scene.animate(log.t, log.q, log.thrust, fps, forces=log.foot_force, captures=captures)
+    # meshcat's orbit controls look at the world origin: a run that travels is shifted so the middle of its
+    # path sits there, and the camera backs off to see all of it
+    base = log.q[:, :2]
+    centre = 0.5 * (base.min(axis=0) + base.max(axis=0))
+    extent = float(np.max(base.max(axis=0) - base.min(axis=0)))
+    if extent > 0.5:
+        scene.vis.set_transform(mt.translation_matrix([-centre[0], -centre[1], 0.0]))
+        scale = max(1.0, 0.6 * extent)
+        scene.look_from([1.3 * scale, -1.1 * scale, 0.6 * scale])
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(scene.vis.static_html())

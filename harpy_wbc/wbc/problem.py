@@ -134,6 +134,7 @@ class References:
         thrust_prev: per thruster, the (t_x, t_z) thrust acting now (N).
         thrust_ref: per thruster, a (t_x, t_z) thrust plan to track (the MPC's), or None.
         max_thrust_fraction: this tick's cap on the fans' share of the weight with a foot down (None: the config's).
+        thrust_effort: this tick's ``thrust_effort`` weight (None: the config's), e.g. lower in a flight phase.
     """
 
     com: np.ndarray
@@ -148,6 +149,7 @@ class References:
     thrust_prev: np.ndarray = field(default_factory=lambda: np.zeros((2, 2)))
     thrust_ref: np.ndarray | None = None
     max_thrust_fraction: float | None = None
+    thrust_effort: float | None = None
 
 
 @dataclass
@@ -474,6 +476,8 @@ class WbcBuilder:
         g = self._g
         g[:nv] = -(Kr.T @ kr)
         g[20:24] = -w["thrust_smoothness"] * prev.reshape(4)
+        if refs.thrust_effort is not None:
+            H[np.arange(20, 24), np.arange(20, 24)] += refs.thrust_effort - w["thrust_effort"]
         if refs.thrust_ref is not None and w.get("thrust_tracking", 0.0) > 0:
             wt = w["thrust_tracking"]
             H[np.arange(20, 24), np.arange(20, 24)] += wt
