@@ -128,3 +128,10 @@ def test_a_robot_touching_a_box_is_seen_from_the_contacts():
         for _ in range(5):
             plant.step(plant._command)
         assert plant.robot_touches("obstacle") is touching
+
+
+def test_jump_clears_a_half_metre_box_lands_and_walks_on():
+    m = scenarios.run("jump", {"obstacle_height_m": 0.5}).metrics
+    assert m["limit_violations"] == 0
+    assert m["cleared"] and m["landing_time_s"] is not None, m
+    assert m["walking_after_landing"] and not m["fell"] and m["success"], m

@@ -1,25 +1,29 @@
-r"""A thruster-assisted jump over an obstacle, inside the walk: launch, flight, landing, walk on.
+r"""A thruster-assisted jump over an obstacle, inside the walk: spin-up, flight, landing, walk on.
 
 :class:`JumpWalker` walks like :class:`~harpy_wbc.locomotion.walker.Walker` until its CoM, in double
-support, passes ``takeoff_x``; then:
+support with both feet down, passes ``takeoff_x``; then:
 
-* **Launch** (``launch_time``): both feet still down, the CoM starts along the flight curve while the
-  fans spin up (their 0.1 s lag is why the launch is not instant); the feet's contact weights ramp to 0.
-* **Flight**: the CoM height follows a quintic Bezier curve over launch and flight with control heights
-  :math:`[0, 0, H, H, 0, 0]` (apex :math:`\tfrac{5}{8} H` above the start, zero vertical velocity and
-  acceleration at both ends); along x the legs bring the body to the flight speed during the launch
-  and the flight coasts at it, ``flight_distance`` in all. With no foot down the fans carry
-  everything: the QP has no thrust-share cap. The feet follow the CoM, tucked ``tuck_depth`` below it at mid-flight and
-  extended back to their standing depth for the landing.
+* **Spin-up** (at most ``spinup_time``): both feet stay down and the CoM is held while the fans' thrust
+  reference ramps to ``lift_off_ratio`` times the weight; the legs unload as the fans take over. The
+  fans' 0.1 s lag is why this is a phase of its own: asking the legs and the lagging fans for a fast
+  rise at once gave one tick of push and no rise (session 2).
+* **Flight** (``flight_time``), once the fans carry the weight: the feet's contacts are released and
+  the CoM follows Bezier curves, height :math:`[z_0, z_0, z_0 + H \times 4, z_0, z_0]` (7th order, a flat
+  top at :math:`\tfrac{7}{8} H` above the start, zero vertical velocity and acceleration at both ends)
+  and, quintic, forward :math:`[x_0, x_0 + v_0 T/5, x_0 + 2 v_0 T/5, x_1 - 2 v_0 T/5, x_1 - v_0 T/5, x_1]` (the walking
+  speed :math:`v_0` at both ends, ``flight_distance`` in all). The body is pitched so that its thrust
+  points along the wanted acceleration, :math:`\theta = \operatorname{atan}(\ddot x / (g + \ddot z))`
+  (how a multirotor flies), and the fans' feed-forward is :math:`m \sqrt{\ddot x^2 + (g + \ddot z)^2} / 2`
+  each. The feet follow the body, tucked ``tuck_depth`` below the CoM at mid-flight and swung
+  ``tuck_back`` behind it.
 * **Landing**: each foot is switched to contact when its sphere touches the ground; when both are
   down the walk resumes in double support (the MPC starts afresh).
 
 The apex is chosen so that the tucked feet clear the obstacle's top by ``clearance``.
 
 **Why the feet swing back in flight.** The fans sit 2.5 cm behind and 19 cm above the CoM: their lift
-pitches the body nose down, and a gimbal force that cancels that moment points backward. Any thrust
-through the CoM from there points back and up, so a forward flight needs the CoM behind the fans:
-the legs (about 1.4 kg together) move it back when the feet swing ``tuck_back`` behind the CoM.
+pitches the body nose down, and a gimbal force that cancels that moment points backward. The legs
+(about 1.4 kg together) move the CoM back under the fans when the feet swing ``tuck_back`` behind it.
 """
 
 from __future__ import annotations
@@ -35,19 +39,30 @@ from harpy_wbc.locomotion.walker import Walker, WalkerConfig
 from harpy_wbc.wbc.problem import References
 from harpy_wbc.wbc.state import RobotState
 
+GRAVITY = 9.81
+DESCENT_SPEED = 0.25  # m/s
+FLIGHT_KP, FLIGHT_KD = 2.0, 3.5  # 1/s^2, 1/s: the flight's horizontal CoM correction, through the body's pitch
+MAX_PITCH = math.radians(25.0)
+
+
+def _smoothstep(x: float) -> float:
+    x = min(max(x, 0.0), 1.0)
+    return x * x * (3.0 - 2.0 * x)
+
 
 @dataclass
 class JumpConfig:
     """Where and how to jump (SI units, world frame, along +x)."""
 
-    takeoff_x: float  # m: the CoM passes it in double support -> launch
-    flight_distance: float  # m: CoM travel from take-off to landing
+    takeoff_x: float  # m: the CoM passes it in double support -> spin-up
+    flight_distance: float  # m: CoM travel from lift-off to landing
     obstacle_top: float  # m: height the feet must clear
-    clearance: float = 0.06  # m above the obstacle's top
-    tuck_depth: float = 0.30  # m: the feet below the CoM at mid-flight
-    tuck_back: float = 0.15  # m: the feet behind the CoM at mid-flight (see the module doc)
-    launch_time: float = 0.35  # s
-    flight_time: float = 1.2  # s
+    clearance: float = 0.15  # m above the obstacle's top (the height lags the curve by about 0.1 m)
+    tuck_depth: float = 0.25  # m: the feet below the CoM at mid-flight
+    tuck_back: float = 0.2  # m: the feet behind the CoM at mid-flight (see the module doc)
+    spinup_time: float = 0.6  # s, at most
+    lift_off_ratio: float = 1.05  # the fans' thrust / weight at which the feet are released
+    flight_time: float = 2.4  # s
 
 
 class JumpWalker(Walker):
@@ -57,94 +72,116 @@ class JumpWalker(Walker):
         super().__init__(robot, config, terrain=terrain, posture=posture)
         self.jump = jump
         self.jumped = False
-        self.takeoff_time: float | None = None
-        self.landing_time: float | None = None
-        self._z_curve: BezierCurve | None = None
-        self._feet_offset: dict = {}
+        self.takeoff_time: float | None = None  # start of the spin-up
+        self.liftoff_time: float | None = None  # feet released
+        self.landing_time: float | None = None  # first foot down again
+        self._curves: tuple | None = None
         self._landed: set = set()
 
-    def _start_launch(self, t: float, state: RobotState) -> None:
-        j, c = self.jump, self.cfg
-        c0 = state.com.copy()
-        T = j.launch_time + j.flight_time
-        stand_depth = float(c0[2] - np.mean([state.foot[f"{s}_foot"]["position"][2] for s in SIDES]))
-        apex = j.obstacle_top + j.clearance + j.tuck_depth + self.foot_radius  # CoM height that clears
-        H = max(apex - c0[2], 0.05) / 0.625
-        # height: a quintic over launch and flight; along x: the legs accelerate the body to the flight speed
-        # during the launch, and the flight coasts at it (no horizontal thrust needed, see the module doc)
-        self._z_curve = BezierCurve(np.array([[c0[2]], [c0[2]], [c0[2] + H], [c0[2] + H], [c0[2]], [c0[2]]]), T)
-        self._z_velocity = self._z_curve.derivative()
-        self._z_acceleration = self._z_velocity.derivative()
-        v0 = float(state.com_velocity[0])
-        self._flight_speed = j.flight_distance / (0.5 * j.launch_time + j.flight_time)
-        self._x0, self._v0, self._c0 = float(c0[0]), v0, c0.copy()
-        self._ax = (self._flight_speed - v0) / j.launch_time
-        self._duration = T
-        self._stand_depth = stand_depth
-        self._feet_offset = {s: state.foot[f"{s}_foot"]["position"][:2] - c0[:2] for s in SIDES}
+    # ---------------------------------------------------------------------------------------------
+    def _start_spinup(self, t: float, state: RobotState) -> None:
         self.takeoff_time = t
-        self.phase = "launch"
+        self._hold = state.com.copy()
+        self._thrust0 = np.asarray(getattr(state, "thrust", np.zeros(2)), float).copy()
+        # in flight the feet come together under the body (side by side, at their lateral offsets)
+        self._feet_offset = {s: np.array([0.0, state.foot[f"{s}_foot"]["position"][1] - state.com[1]]) for s in SIDES}
+        self._stand_depth = float(state.com[2] - np.mean([state.foot[f"{s}_foot"]["position"][2] for s in SIDES]))
+        self.phase = "spinup"
         self.jumped = True
 
-    def _flight_refs(self, t: float, state: RobotState) -> References:
+    def _start_flight(self, t: float, state: RobotState) -> None:
         j = self.jump
-        tau = min(max(t - self.takeoff_time, 0.0), self._duration)
-        tl = min(tau, j.launch_time)
-        x = self._x0 + self._v0 * tl + 0.5 * self._ax * tl * tl + self._flight_speed * max(tau - j.launch_time, 0.0)
-        vx = self._v0 + self._ax * tl if tau < j.launch_time else self._flight_speed
-        ax = self._ax if tau < j.launch_time else 0.0
-        com = np.array([x, self._c0[1], float(self._z_curve.at_time(tau)[0])])
-        vel = np.array([vx, 0.0, float(self._z_velocity.at_time(tau)[0])])
-        acc = np.array([ax, 0.0, float(self._z_acceleration.at_time(tau)[0])])
-        contact = {s: 0.0 for s in SIDES}
-        swing = {}
-        if tau < j.launch_time:  # launch: feet down, unloading over its last 0.1 s
-            for s in SIDES:
-                contact[s] = min(1.0, max(0.0, (j.launch_time - tau) / 0.1))
-        else:
-            self.phase = "flight"
-            # the feet: tucked at mid-flight, back to the standing depth for the landing (a smooth bump)
-            u = (tau - j.launch_time) / j.flight_time
-            bump = math.sin(math.pi * min(u / 0.85, 1.0)) ** 2
-            depth = self._stand_depth - (self._stand_depth - j.tuck_depth) * bump
-            d_depth = 0.0
-            back = j.tuck_back * bump
-            for s in SIDES:
-                if s in self._landed:
-                    contact[s] = 1.0
-                    continue
-                off = self._feet_offset[s]
-                # under the measured body, not the plan: chasing a plan that runs ahead would throw the legs
-                # forward and the body back
-                c_now, v_now = state.com, state.com_velocity
-                p = np.array([c_now[0] + off[0] - back, c_now[1] + off[1], c_now[2] - depth - (0.01 if u > 0.85 else 0.0)])
-                swing[s] = (p, np.array([v_now[0], v_now[1], v_now[2] - d_depth]), np.zeros(3))
-                if u > 0.6 and self.foot_clearance(state, s) < self.cfg.touch_tolerance:
-                    self._landed.add(s)
-                    if self.landing_time is None:
-                        self.landing_time = t
-            if len(self._landed) == 2 or t - self.takeoff_time >= self._duration + 0.3:
-                self.phase, self.touchdown_time = "double", t
-                self.stance = "left" if self.stance == "right" else "right"
-                self.mpc.reset()
-                self._next_mpc = -math.inf
-                self._previous = None
-                self.disturbance[:] = 0.0
-        # the fans carry the flight: their feed-forward is the curve's vertical force, and the QP's thrust
-        # effort is lowered (their 0.1 s lag is why the launch spins them up while the feet are still down)
-        lift = 0.5 * self.robot.mass * (9.81 + acc[2])
-        refs = References(com=com, com_velocity=vel, com_acceleration=acc, base_rotation=self.base_rotation,
-                          posture=self.posture, contact=contact, swing=swing, max_thrust_fraction=3.0,
-                          thrust_ref=np.array([[0.0, lift], [0.0, lift]]), thrust_effort=0.01)
+        c0 = state.com.copy()
+        v0 = max(float(state.com_velocity[0]), 0.0)
+        T = j.flight_time
+        apex = j.obstacle_top + j.clearance + j.tuck_depth + self.foot_radius  # CoM height that clears
+        H = max(apex - c0[2], 0.05) / 0.875
+        x1 = c0[0] + j.flight_distance
+        # a flat-topped 7th-order height curve: the descent waits for the forward motion, which lags
+        z = BezierCurve(np.array([[c0[2]], [c0[2]]] + [[c0[2] + H]] * 4 + [[c0[2]], [c0[2]]]), T)
+        x = BezierCurve(np.array([[c0[0]], [c0[0] + v0 * T / 5], [c0[0] + 2 * v0 * T / 5], [x1 - 2 * v0 * T / 5],
+                                  [x1 - v0 * T / 5], [x1]]), T)
+        self._curves = (x, x.derivative(), x.derivative().derivative(), z, z.derivative(), z.derivative().derivative())
+        self._y = float(c0[1])
+        self.liftoff_time = t
+        self.phase = "flight"
+
+    # ---------------------------------------------------------------------------------------------
+    def _spinup_refs(self, t: float, state: RobotState) -> References:
+        j = self.jump
+        weight = self.robot.mass * GRAVITY
+        u = min((t - self.takeoff_time) / (0.7 * j.spinup_time), 1.0)
+        target = 0.5 * j.lift_off_ratio * weight
+        ramp = (1.0 - u) * self._thrust0 + u * target
+        thrust = float(np.sum(getattr(state, "thrust", np.zeros(2))))
+        if thrust >= 0.95 * j.lift_off_ratio * weight or t - self.takeoff_time >= j.spinup_time:
+            self._start_flight(t, state)
+            return self._flight_refs(t, state)
+        refs = References(com=self._hold.copy(), base_rotation=self.base_rotation, posture=self.posture,
+                          contact={s: 1.0 for s in SIDES}, max_thrust_fraction=3.0, thrust_effort=0.01,
+                          thrust_ref=np.array([[0.0, ramp[0]], [0.0, ramp[1]]]))
         self.log = {"phase": 3.0}
         return refs
 
+    def _flight_refs(self, t: float, state: RobotState) -> References:
+        j = self.jump
+        tau = min(max(t - self.liftoff_time, 0.0), j.flight_time)
+        xc, xv, xa, zc, zv, za = self._curves
+        late = max(t - self.liftoff_time - j.flight_time, 0.0)  # not down yet: keep descending, as a late swing
+        com = np.array([float(xc.at_time(tau)[0]), self._y, float(zc.at_time(tau)[0]) - DESCENT_SPEED * late])
+        vel = np.array([float(xv.at_time(tau)[0]), 0.0, float(zv.at_time(tau)[0]) - (DESCENT_SPEED if late > 0 else 0.0)])
+        acc = np.array([float(xa.at_time(tau)[0]), 0.0, float(za.at_time(tau)[0])])
+        # thrust along the wanted acceleration (the curve's, plus a PD on the CoM's error: the cascade of a
+        # multirotor): pitch the body toward it, feed the fans the force
+        a_x = acc[0] + FLIGHT_KP * (com[0] - state.com[0]) + FLIGHT_KD * (vel[0] - state.com_velocity[0])
+        up = GRAVITY + acc[2]
+        pitch = min(max(math.atan2(a_x, max(up, 1.0)), -MAX_PITCH), MAX_PITCH)
+        ch, sh = math.cos(self.cfg.heading), math.sin(self.cfg.heading)
+        cp, sp = math.cos(pitch), math.sin(pitch)
+        rotation = np.array([[ch, -sh, 0.0], [sh, ch, 0.0], [0.0, 0.0, 1.0]]) @ np.array([[cp, 0.0, sp], [0.0, 1.0, 0.0],
+                                                                                          [-sp, 0.0, cp]])
+        lift = 0.5 * self.robot.mass * up / math.cos(pitch)
+        contact = {s: 0.0 for s in SIDES}
+        swing = {}
+        u = tau / j.flight_time
+        # the legs: tucked over the first quarter, held, extended for the landing from 70 % of the flight
+        bump = _smoothstep(u / 0.25) * (1.0 - _smoothstep((u - 0.7) / 0.2))
+        depth = self._stand_depth - (self._stand_depth - j.tuck_depth) * bump
+        back = j.tuck_back * bump
+        for s in SIDES:
+            if s in self._landed:
+                contact[s] = 1.0
+                continue
+            # under the measured body, not the plan: chasing a plan that runs ahead throws the legs forward
+            off = self._feet_offset[s]
+            c_now, v_now = state.com, state.com_velocity
+            p = np.array([c_now[0] + off[0] - back, c_now[1] + off[1], c_now[2] - depth - (0.01 if u > 0.85 else 0.0)])
+            swing[s] = (p, np.array([v_now[0], v_now[1], v_now[2]]), np.zeros(3))
+            if u > 0.5 and self.foot_clearance(state, s) < self.cfg.touch_tolerance:
+                self._landed.add(s)
+                if self.landing_time is None:
+                    self.landing_time = t
+        if len(self._landed) == 2 or t - self.liftoff_time >= j.flight_time + 1.5:
+            self.phase, self.touchdown_time = "double", t
+            self.stance = "left" if self.stance == "right" else "right"
+            self.mpc.reset()
+            self._next_mpc = -math.inf
+            self._previous = None
+            self.disturbance[:] = 0.0
+        refs = References(com=com, com_velocity=vel, com_acceleration=acc, base_rotation=rotation, posture=self.posture,
+                          contact=contact, swing=swing, max_thrust_fraction=3.0, thrust_effort=0.01,
+                          thrust_ref=np.array([[0.0, lift], [0.0, lift]]))
+        self.log = {"phase": 4.0}
+        return refs
+
     def __call__(self, t: float, state: RobotState) -> References:
-        if self.phase in ("launch", "flight"):
+        if self.phase == "spinup":
+            return self._spinup_refs(t, state)
+        if self.phase == "flight":
             return self._flight_refs(t, state)
         both_down = all(self.foot_clearance(state, s) < self.cfg.touch_tolerance for s in SIDES)
         if (not self.jumped and self.phase == "double" and self.mpc is not None and both_down
                 and float(state.com[0]) >= self.jump.takeoff_x):
-            self._start_launch(t, state)
-            return self._flight_refs(t, state)
+            self._start_spinup(t, state)
+            return self._spinup_refs(t, state)
         return super().__call__(t, state)

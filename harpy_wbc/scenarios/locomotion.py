@@ -315,7 +315,7 @@ def build_jump(params: dict, seed: int) -> ScenarioSetup:
 
     h, d = params["obstacle_height_m"], params["obstacle_depth_m"]
     box = Box(center=(BOX_FRONT_X + d / 2, 0.0, h / 2), size=(d, 1.0, h), name="obstacle")
-    jump = JumpConfig(takeoff_x=BOX_FRONT_X - 0.32, flight_distance=0.32 + d + 0.38, obstacle_top=h,
+    jump = JumpConfig(takeoff_x=BOX_FRONT_X - 0.32, flight_distance=0.32 + d + 0.7, obstacle_top=h,
                       flight_time=params["flight_time"])
     touched = {"box": False}
 
@@ -327,6 +327,7 @@ def build_jump(params: dict, seed: int) -> ScenarioSetup:
         landed = walk.landing_time
         out = {"obstacle_height_m": h, "cleared": walk.jumped and not touched["box"],
                "takeoff_time_s": None if walk.takeoff_time is None else round(walk.takeoff_time, 3),
+               "liftoff_time_s": None if walk.liftoff_time is None else round(walk.liftoff_time, 3),
                "landing_time_s": None if landed is None else round(landed, 3), "landing_peak_grf_n": None,
                "walking_after_landing": False}
         if landed is not None:
@@ -350,11 +351,11 @@ JUMP = Scenario(
     keys=(
         Key("obstacle_height_m", 0.5, "the box's height (m)", 0.05, 1.5),
         Key("obstacle_depth_m", 0.2, "the box's depth along the walk (m)", 0.05, 1.0),
-        Key("flight_time", 1.2, "time from launch to landing (s)", 0.6, 3.0),
+        Key("flight_time", 2.4, "time from lift-off to landing (s)", 0.6, 4.0),
         Key("speed", 0.3, "walking speed before and after (m/s)", 0.1, 1.0),
     ),
     build=build_jump,
-    duration=8.0,
+    duration=10.0,
     success_doc="cleared (no contact with the box), landed, and still walking (not fallen, two more steps) 1 s "
                 "after the landing",
     script="scenarios/jump.py",
