@@ -1,5 +1,6 @@
 # Two commands do all the set-up on a fresh machine (each creates .venv when it is missing):
-#   make demo   runs the main job (drop-walk in MuJoCo: metrics, replay, plots in out/drop-walk)
+#   make demo   runs the main job (walk at 0.5 m/s in MuJoCo, the full MPC -> ERG -> QP stack, and the
+#               thesis's drop-walk: metrics, replay, plots in out/walk and out/drop-walk)
 #   make test   runs the tests
 #   make docs   builds the documentation site (strict) into site/
 PYTHON ?= python3
@@ -16,6 +17,7 @@ $(BIN)/.installed: pyproject.toml
 
 demo: $(BIN)/.installed
 	$(BIN)/harpy-wbc info
+	$(BIN)/harpy-wbc run walk --set speed=0.5 --duration 10 --json out/walk/metrics.json --html out/walk/replay.html --plots out/walk
 	$(BIN)/harpy-wbc run drop-walk --json out/drop-walk/metrics.json --html out/drop-walk/replay.html --plots out/drop-walk
 
 test: $(BIN)/.installed

@@ -135,3 +135,9 @@ def test_jump_clears_a_half_metre_box_lands_and_walks_on():
     assert m["limit_violations"] == 0
     assert m["cleared"] and m["landing_time_s"] is not None, m
     assert m["walking_after_landing"] and not m["fell"] and m["success"], m
+
+
+def test_slope_of_ten_degrees_is_climbed_two_metres():
+    m = scenarios.run("slope", {"slope_deg": 10.0}).metrics
+    _check_common(m)
+    assert m["distance_along_slope_m"] >= 2.0 and m["success"], m

@@ -81,6 +81,7 @@ class WalkerConfig:
     relief_thrust: float = 0.0  # N, a collective the fans carry on top of the plan (the lunar scenario's)
     first_stance: str = "left"
     on_fan_failure: dict | None = None  # WalkerConfig fields to switch to when a fan fails (a legs-first gait)
+    halt: bool = False  # stand at the first touchdown whose feet can hold the robot (see Walker._can_stand)
     fan_ramp_down: float = 0.0  # s: after a fan fails, the other one's thrust is ramped to 0 over this (0: kept)
     step_width: float | None = 0.1  # m, the feet's nominal lateral offset from the CoM; None: the stance's half-width
     double_support_gain: float = 15.0  # 1/s: in double support the CoM accelerates toward the commanded speed
@@ -138,6 +139,7 @@ class Walker:
         self._previous: tuple | None = None  # (t, CoM velocity, model acceleration) of the last tick
         self._stand_com: np.ndarray | None = None
         self.steps = 0
+        self._halted = False
         self.touchdowns: list[dict] = []  # per touchdown: time, side, planned and actual foot position (m)
         self.late_touchdowns = 0
         self.log: dict = {}
@@ -208,6 +210,27 @@ class Walker:
         self.mpc.reset()
         self._next_mpc = -math.inf
         self._failure_time = self._last_t
+
+    def _can_stand(self, state: RobotState) -> bool:
+        """Whether the feet, both down now, can hold the robot standing: side by side across the heading (a
+        diagonal pair cannot be held sagittally by the fans' pitch gimbals) and the capture point between them
+        laterally (else the next step is still needed)."""
+        left, right = (self._to_heading(state.foot[f"{s}_foot"]["position"][:2]) for s in ("left", "right"))
+        xi = self._to_heading(state.com[:2] + state.com_velocity[:2] / self.lip.omega())
+        low, high = min(left[1], right[1]) + 0.03, max(left[1], right[1]) - 0.03
+        return abs(left[0] - right[0]) < 0.08 and low < xi[1] < high
+
+    def _halt_refs(self, t: float, state: RobotState, z_ref: float) -> References:
+        """Stand on both feet: the CoM to the middle of the feet, the torso level, the fans free (the QP's
+        gimbal holds the sagittal plane, as in the ``stand`` scenario)."""
+        since = t - self.touchdown_time
+        contact = {self.stance: min(1.0, since / self.cfg.ramp_time), _OTHER[self.stance]: 1.0}
+        middle = 0.5 * (state.foot["left_foot"]["position"][:2] + state.foot["right_foot"]["position"][:2])
+        self.log = {"phase": 5.0}
+        # the sagittal plane is held by the gimbal, whose reach is tan(range) t_z: the fans may spend (the
+        # walking stack's thrust effort of 1.0 lets the body drift backward and fall, measured)
+        return References(com=np.array([middle[0], middle[1], z_ref]), base_rotation=self.base_rotation,
+                          posture=self.posture, contact=contact, thrust_effort=0.05)
 
     def _fan_ramp(self, t: float) -> float | None:
         """After a fan failure with ``fan_ramp_down``: the fraction (1 -> 0) of thrust the other fan keeps."""
@@ -283,6 +306,8 @@ class Walker:
             self.plan = self._replan(t, state, thrust_now)
             self._next_mpc = t + c.mpc_period
         swing_side = _OTHER[self.stance]
+        if self.phase == "double" and c.halt and self._halted:
+            return self._halt_refs(t, state, z_ref)
         if self.phase == "double":
             since = t - self.touchdown_time
             contact[self.stance] = min(1.0, since / c.ramp_time)
@@ -309,6 +334,7 @@ class Walker:
                 self.touchdowns.append({"t": t, "side": swing_side, "planned": sw.target[:2].copy(),
                                         "actual": state.foot[f"{swing_side}_foot"]["position"][:2].copy(),
                                         "com": state.com[:2].copy(), "com_velocity": state.com_velocity[:2].copy()})
+                self._halted = c.halt and self._can_stand(state)
                 self.stance, self.touchdown_time, self.phase = swing_side, t, "double"
                 contact[swing_side] = 0.0
                 swing_refs.pop(swing_side)

@@ -243,13 +243,17 @@ def build_failure(params: dict, seed: int) -> ScenarioSetup:
         return {"failed_fan": side, "detected_after_s": None if found is None else round(found - params["fail_time"], 4),
                 "distance_after_failure_m": round(distance_after, 4)}
 
-    # one fan alone makes a roll torque the point feet cannot hold (measured: with the right fan left on, the body
-    # drifts left at 0.7 m/s and falls 1.2 s after the failure; stopping it at once drops the body, which falls
-    # 0.4 s after); so the other fan winds down and the walker switches to the legs-only gait, at half speed
-    fallback = {**LEGS_ONLY_GAIT, "speed": 0.5 * params["speed"]}
-    return walking_setup(params, seed, walker={"speed": params["speed"], "on_fan_failure": fallback,
-                                               "fan_ramp_down": params["other_fan_ramp_s"]},
-                         fail=(side, params["fail_time"]), extra=extra)
+    # one fan alone makes a roll torque a single point foot cannot hold (measured: with the other fan left on and
+    # the same gait, the body drifts sideways at 0.7 m/s and falls 1.2 s after the failure; winding it down and
+    # switching to the legs-only gait falls 1.6 s after). In double support the two feet take a roll torque,
+    # so ``reaction=stand`` stops at the next double support and stands, the other fan's gimbal holding the
+    # sagittal plane; ``reaction=legs`` winds the other fan down and walks on the legs alone, at half speed
+    if params["reaction"] == "stand":
+        walker = {"speed": params["speed"], "on_fan_failure": {"halt": True, "speed": 0.0}}
+    else:
+        walker = {"speed": params["speed"], "on_fan_failure": {**LEGS_ONLY_GAIT, "speed": 0.5 * params["speed"]},
+                  "fan_ramp_down": params["other_fan_ramp_s"]}
+    return walking_setup(params, seed, walker=walker, fail=(side, params["fail_time"]), extra=extra)
 
 
 THRUSTER_FAILURE = Scenario(
@@ -259,7 +263,9 @@ THRUSTER_FAILURE = Scenario(
         Key("fail", "left", "which fan fails", choices=("left", "right")),
         Key("fail_time", 3.0, "when it fails (s)", 0.5, 30.0),
         Key("speed", 0.3, "commanded walking speed (m/s)", 0.0, 1.0),
-        Key("other_fan_ramp_s", 1.0, "on a failure the other fan winds down over this (s); 0 keeps it", 0.0, 10.0),
+        Key("reaction", "stand", "after the failure: stand at the next double support, or walk on the legs alone",
+            choices=("stand", "legs")),
+        Key("other_fan_ramp_s", 1.0, "reaction=legs: the other fan winds down over this (s); 0 keeps it", 0.0, 10.0),
     ),
     build=build_failure,
     duration=10.0,
