@@ -249,7 +249,8 @@ def build_failure(params: dict, seed: int) -> ScenarioSetup:
     # so ``reaction=stand`` stops at the next double support and stands, the other fan's gimbal holding the
     # sagittal plane; ``reaction=legs`` winds the other fan down and walks on the legs alone, at half speed
     if params["reaction"] == "stand":
-        walker = {"speed": params["speed"], "on_fan_failure": {"halt": True, "speed": 0.0}}
+        walker = {"speed": params["speed"], "on_fan_failure": {"halt": True, "speed": 0.0},
+                  "fan_ramp_down": params["other_fan_ramp_s"]}
     else:
         walker = {"speed": params["speed"], "on_fan_failure": {**LEGS_ONLY_GAIT, "speed": 0.5 * params["speed"]},
                   "fan_ramp_down": params["other_fan_ramp_s"]}
@@ -265,7 +266,8 @@ THRUSTER_FAILURE = Scenario(
         Key("speed", 0.3, "commanded walking speed (m/s)", 0.0, 1.0),
         Key("reaction", "stand", "after the failure: stand at the next double support, or walk on the legs alone",
             choices=("stand", "legs")),
-        Key("other_fan_ramp_s", 1.0, "reaction=legs: the other fan winds down over this (s); 0 keeps it", 0.0, 10.0),
+        Key("other_fan_ramp_s", 0.3, "the other fan winds down over this (s) while walking on (0 keeps it); standing, "
+            "its gimbal is used again", 0.0, 10.0),
     ),
     build=build_failure,
     duration=10.0,
