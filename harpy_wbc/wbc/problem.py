@@ -229,6 +229,8 @@ class WbcBuilder:
         angles = np.linspace(-self.gimbal, self.gimbal, n_seg + 1)
         self.chords = [((angles[k] + angles[k + 1]) / 2, (angles[k + 1] - angles[k]) / 2) for k in range(n_seg)]
         self._chord_cos = np.array([math.cos(half) for _, half in self.chords])
+        self._chord_min = float(self._chord_cos.min())
+        self._thrust_idx = np.arange(20, 24)
         # fixed sizes, allocated once: G = [A; C] and its bounds, so a dense solver gets one matrix
         self.n_eq = 8
         self.n_in = 6 + 2 * 5 + 2 * (2 + len(self.chords) + 1) + 2 + 1
@@ -402,8 +404,11 @@ class WbcBuilder:
         gup[share] = cap if active else BIG
         # a required collective (the lunar scenario's weight relief), no more than the fans can reach this tick
         enabled = self.fan_enabled
-        reach = sum((beta * mags[j] + (1.0 - beta) * self.t_max) * float(self._chord_cos.min()) for j in range(2) if enabled[j])
-        glo[share] = min(cfg.min_collective_thrust, 0.98 * reach, 0.98 * gup[share]) if cfg.min_collective_thrust > 0 else -BIG
+        if cfg.min_collective_thrust > 0:
+            reach = sum((beta * mags[j] + (1.0 - beta) * self.t_max) * self._chord_min for j in range(2) if enabled[j])
+            glo[share] = min(cfg.min_collective_thrust, 0.98 * reach, 0.98 * gup[share])
+        else:
+            glo[share] = -BIG
 
         # ---- joint limits through acceleration bounds
         h = cfg.joint_limit_horizon
@@ -477,10 +482,10 @@ class WbcBuilder:
         g[:nv] = -(Kr.T @ kr)
         g[20:24] = -w["thrust_smoothness"] * prev.reshape(4)
         if refs.thrust_effort is not None:
-            H[np.arange(20, 24), np.arange(20, 24)] += refs.thrust_effort - w["thrust_effort"]
+            H[self._thrust_idx, self._thrust_idx] += refs.thrust_effort - w["thrust_effort"]
         if refs.thrust_ref is not None and w.get("thrust_tracking", 0.0) > 0:
             wt = w["thrust_tracking"]
-            H[np.arange(20, 24), np.arange(20, 24)] += wt
+            H[self._thrust_idx, self._thrust_idx] += wt
             g[20:24] -= wt * np.asarray(refs.thrust_ref, dtype=float).reshape(4)
             tasks["thrust_tracking"] = (None, wt)
         tasks["thrust_effort"] = (None, w["thrust_effort"])
