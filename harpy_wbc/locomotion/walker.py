@@ -69,7 +69,7 @@ class WalkerConfig:
     touchdown_depth: float = 0.005  # m, the swing curve ends this far below the ground (a firm touchdown)
     touch_tolerance: float = 0.004  # m, sphere bottom within this of the ground: touched down
     descent_speed: float = 0.3  # m/s, a late swing keeps descending
-    freeze_time: float = 0.08  # s, the foothold is fixed this long before touchdown
+    freeze_time: float = 0.12  # s, the foothold is fixed this long before touchdown
     mpc_period: float = 0.01  # s
     com_height: float | None = None  # m above the ground; None: the initial one
     max_collective_fraction: float = 0.4  # the MPC's fans carry at most this share of the weight

@@ -348,7 +348,10 @@ def build_jump(params: dict, seed: int) -> ScenarioSetup:
     def success(log, m) -> bool:
         return m["cleared"] and m["landing_time_s"] is not None and m["walking_after_landing"] and not m["fell"]
 
-    return walking_setup(params, seed, terrain=Terrain(boxes=[box]), walker={"speed": params["speed"]}, success=success,
+    # the approach to the jump was tuned with the foothold frozen 80 ms before touchdown (the walks use 120 ms);
+    # the jump is that sensitive (see docs/scenarios/jump.md)
+    return walking_setup(params, seed, terrain=Terrain(boxes=[box]), walker={"speed": params["speed"], "freeze_time": 0.08},
+                         success=success,
                          extra=extra, monitor=monitor,
                          make_walker=lambda robot, config, terrain: JumpWalker(robot, config, jump, terrain=terrain))
 
