@@ -84,12 +84,12 @@ def test_walk_holds_its_commanded_speed():
     m = scenarios.run("walk", {"speed": 0.3}, duration=6.0).metrics
     _check_common(m)
     assert m["success"], m
-    assert m["max_foot_slip_m"] < 0.03, m
+    assert m["max_foot_slip_m"] < 0.02, m  # the slip goal while walking
     assert m["thrust_energy_j"] > 0 and m["cost_of_transport"] is not None
 
 
 def test_push_with_the_fans_is_recovered():
-    m = scenarios.run("push", {"impulse_ns": 2.0, "push_time": 2.0}, duration=4.5).metrics
+    m = scenarios.run("push", {"impulse_ns": 4.0, "push_time": 2.0}, duration=4.5).metrics
     _check_common(m)
     assert m["recovered"] and m["success"], m
 
