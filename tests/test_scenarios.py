@@ -136,3 +136,12 @@ def test_cli_list():
     out = _cli("list", "-v")
     assert out.returncode == 0
     assert "drop-walk" in out.stdout and "trot-capture" in out.stdout and "push_ns=0.5" in out.stdout
+
+
+def test_every_scenario_names_a_script_that_exists():
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    for name, scenario in scenarios.SCENARIOS.items():
+        assert scenario.script, name
+        assert (root / scenario.script).is_file(), f"{name}: {scenario.script} is missing"
