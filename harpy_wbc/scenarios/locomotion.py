@@ -30,7 +30,8 @@ GRAVITY = 9.81
 START_TIME = 0.5  # s: the robot stands (and shifts its weight) before its first step
 # without fans the lateral sway must be caught by the feet alone: narrower, slower steps (measured: with the
 # default 0.25 s swings the legs alone fall within 6 s in place; with these they step in place for 10 s)
-LEGS_ONLY_GAIT = {"swing_time": 0.3, "double_support_time": 0.1, "step_width": 0.07, "double_support_gain": 5.0}
+LEGS_ONLY_GAIT = {"swing_time": 0.3, "double_support_time": 0.1, "step_width": 0.07, "double_support_gain": 5.0,
+                  "freeze_time": 0.08}
 
 
 class StandPhaseGovernor:
