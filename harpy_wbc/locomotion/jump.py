@@ -179,9 +179,9 @@ class JumpWalker(Walker):
             return self._spinup_refs(t, state)
         if self.phase == "flight":
             return self._flight_refs(t, state)
-        both_down = all(self.foot_clearance(state, s) < self.cfg.touch_tolerance for s in SIDES)
-        if (not self.jumped and self.phase == "double" and self.mpc is not None and both_down
-                and float(state.com[0]) >= self.jump.takeoff_x):
+        if (not self.jumped and self.phase == "double" and self.mpc is not None
+                and float(state.com[0]) >= self.jump.takeoff_x
+                and all(self.foot_clearance(state, s) < self.cfg.touch_tolerance for s in SIDES)):
             self._start_spinup(t, state)
             return self._spinup_refs(t, state)
         return super().__call__(t, state)

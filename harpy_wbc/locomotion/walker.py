@@ -140,6 +140,8 @@ class Walker:
         self._stand_com: np.ndarray | None = None
         self.steps = 0
         self._halted = False
+        self._failure_time: float | None = None  # when a fan failure was found (s)
+        self._failure_thrust: float | None = None  # the fans' thrust then (N), where the other fan's ramp starts
         self.touchdowns: list[dict] = []  # per touchdown: time, side, planned and actual foot position (m)
         self.late_touchdowns = 0
         self.log: dict = {}
@@ -154,15 +156,18 @@ class Walker:
         self.lip = ThrusterLip(mass=self.robot.mass, z_c=self.com_height, arm=float(np.mean([abs(f[1]) for f in fans])),
                                fan_x=float(np.mean([f[0] for f in fans])), g=c.gravity,
                                max_thrust=self.robot.params.thruster.max_thrust - 0.5 * c.relief_thrust)
-        half_width = 0.5 * abs(float(feet[0][1] - feet[1][1])) if c.step_width is None else c.step_width
-        self.mpc_config.nominal_width = half_width
-        self.mpc_config.max_width = half_width + 0.1
-        self.mpc_config.min_width = max(half_width - 0.05, 0.04)
+        self._set_step_width(0.5 * abs(float(feet[0][1] - feet[1][1])) if c.step_width is None else c.step_width)
         self.mpc = LipMpc(self.lip, self.mpc_config)
         self._stand_com = state.com.copy()
         self.lane = float(self._to_heading(state.com[:2])[1])
         toward = state.foot[f"{c.first_stance}_foot"]["position"][:2] - state.com[:2]
         self._shift = c.weight_shift * toward / max(float(np.linalg.norm(toward)), 1e-9)
+
+    def _set_step_width(self, half_width: float) -> None:
+        """The MPC's lateral foothold offsets from the CoM: ``half_width`` (m), within -0.05 / +0.1 m of it."""
+        self.mpc_config.nominal_width = half_width
+        self.mpc_config.max_width = half_width + 0.1
+        self.mpc_config.min_width = max(half_width - 0.05, 0.04)
 
     def foot_clearance(self, state: RobotState, side: str) -> float:
         """Height of the foot sphere's bottom above the ground under it (m)."""
@@ -184,10 +189,9 @@ class Walker:
         else:
             t_remaining = max(self.touchdown_time + c.double_support_time + c.swing_time - t, 0.02)
         s = np.concatenate([self._to_heading(state.com[:2]), self._to_heading(state.com_velocity[:2])])
-        plan = self.mpc.solve(s, self._to_heading(stance_foot), self.stance, t_remaining,
+        return self.mpc.solve(s, self._to_heading(stance_foot), self.stance, t_remaining,
                               velocity_ref=(c.speed + self.speed_bias, 0.0),
                               thrust_now=thrust_now, lane=self.lane, disturbance=self.disturbance)
-        return plan
 
     def _on_fan_failure(self, failed) -> None:
         """Replan without the failed fan; switch to the ``on_fan_failure`` gait (the MPC is rebuilt for its
@@ -196,11 +200,8 @@ class Walker:
         if c.on_fan_failure:
             for name, value in c.on_fan_failure.items():
                 setattr(c, name, value)
-            half_width = c.step_width if c.step_width is not None else self.mpc_config.nominal_width
             self.mpc_config.step_time = c.swing_time + c.double_support_time
-            self.mpc_config.nominal_width = half_width
-            self.mpc_config.max_width = half_width + 0.1
-            self.mpc_config.min_width = max(half_width - 0.05, 0.04)
+            self._set_step_width(c.step_width if c.step_width is not None else self.mpc_config.nominal_width)
             fan_max = self.mpc.fan_max.copy()
             self.mpc = LipMpc(self.lip, self.mpc_config)
             self.mpc.fan_max[:] = fan_max
@@ -235,7 +236,7 @@ class Walker:
     def _fan_ramp(self, t: float) -> float | None:
         """After a fan failure with ``fan_ramp_down``: the fraction (1 -> 0) of thrust the other fan keeps."""
         c = self.cfg
-        start = getattr(self, "_failure_time", None)
+        start = self._failure_time
         if start is None or c.fan_ramp_down <= 0:
             return None
         return max(0.0, 1.0 - (t - start) / c.fan_ramp_down)
@@ -358,7 +359,7 @@ class Walker:
         if ramp is not None:  # the surviving fan winds down: cap the collective, and plan with what is left
             max_thrust = self.robot.params.thruster.max_thrust
             self.mpc.fan_max[:] = [0.0 if failed[j] else ramp * max_thrust for j in range(2)]
-            if getattr(self, "_failure_thrust", None) is None:
+            if self._failure_thrust is None:
                 self._failure_thrust = float(np.sum(state.thrust))
             refs.max_thrust_fraction = ramp * self._failure_thrust / (self.robot.mass * 9.81) + 1e-3
         refs.thrust_ref = np.array([[0.0, f[0]], [0.0, f[1]]]) + 0.5 * c.relief_thrust * np.array([[0.0, 1.0], [0.0, 1.0]])

@@ -173,6 +173,7 @@ class HarpyPlant:
         self._foot_body = {s: m.body(f"{s}_foot").id for s in ("left", "right")}
         self._terrain_geoms = {i for i in range(m.ngeom) if m.geom_contype[i] == _TERRAIN_CONTYPE}
         self._robot_collision = {i for i in range(m.ngeom) if m.geom_contype[i] == _ROBOT_CONTYPE}
+        self._named_terrain: dict[str, set] = {}  # robot_touches: geom-name prefix -> terrain geoms
         self._foot_geoms = {s: {g for g in self._robot_collision if m.geom_bodyid[g] == b} for s, b in self._foot_body.items()}
         # Pinocchio index <-> MuJoCo address for every joint the two share
         names = list(ACTUATED_JOINTS) + list(SPRING_JOINTS)
@@ -350,13 +351,17 @@ class HarpyPlant:
 
     def robot_touches(self, geom_prefix: str) -> bool:
         """True when a robot geom touches a terrain geom whose name starts with ``geom_prefix`` (a box, say)."""
-        m, d = self.model, self.data
+        targets = self._named_terrain.get(geom_prefix)
+        if targets is None:  # the geoms a prefix names, found once
+            m = self.model
+            targets = self._named_terrain[geom_prefix] = {g for g in self._terrain_geoms
+                                                          if (m.geom(g).name or "").startswith(geom_prefix)}
+        d = self.data
         for i in range(d.ncon):
             c = d.contact[i]
-            for terrain, robot in ((c.geom1, c.geom2), (c.geom2, c.geom1)):
-                if terrain in self._terrain_geoms and robot in self._robot_collision \
-                        and (m.geom(terrain).name or "").startswith(geom_prefix):
-                    return True
+            if (c.geom1 in targets and c.geom2 in self._robot_collision) or \
+                    (c.geom2 in targets and c.geom1 in self._robot_collision):
+                return True
         return False
 
     def true_rpy(self) -> np.ndarray:

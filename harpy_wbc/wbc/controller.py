@@ -105,7 +105,6 @@ class WbcController:
         self._last_command: Command | None = None
         self._gimbal = np.zeros(2)
         self.fans = FanMonitor(self.builder.beta)
-        self.stop_both_fans_on_failure = False
         self.log: dict = {}
         self.timing: dict = {}
 
@@ -113,9 +112,7 @@ class WbcController:
         t0 = perf_counter()
         state = self.state.update(m.q, m.v)
         state.thrust = np.asarray(m.thrust, dtype=float)  # what the fans make now (N), measured
-        failed = list(self.fans.failed)
-        if self.stop_both_fans_on_failure and any(failed):
-            failed = [True, True]  # one fan alone rolls the body: stop the other one too
+        failed = self.fans.failed
         state.fan_failed = failed  # fans out of use (the reference source replans without them)
         for j in range(2):
             self.builder.fan_enabled[j] = not failed[j]
