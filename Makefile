@@ -7,7 +7,7 @@ PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 
-.PHONY: demo test docs urdf clean
+.PHONY: demo test docs urdf clean native
 
 $(BIN)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -15,12 +15,16 @@ $(BIN)/.installed: pyproject.toml
 	$(BIN)/python -m pip install --quiet -e ".[test,docs]"
 	touch $@
 
-demo: $(BIN)/.installed
+# the C++ whole-body tick (harpy_wbc/native): compiled once per source version, about 1.5 min; a no-op when built
+native: $(BIN)/.installed
+	$(BIN)/python -m harpy_wbc.native || echo "warning: the C++ tick was not built; the Python path runs (about 3x slower)"
+
+demo: native
 	$(BIN)/harpy-wbc info
 	$(BIN)/harpy-wbc run walk --set speed=0.5 --duration 10 --json out/walk/metrics.json --html out/walk/replay.html --plots out/walk
 	$(BIN)/harpy-wbc run drop-walk --json out/drop-walk/metrics.json --html out/drop-walk/replay.html --plots out/drop-walk
 
-test: $(BIN)/.installed
+test: native
 	$(BIN)/python -m pytest
 
 docs: $(BIN)/.installed
@@ -30,4 +34,4 @@ urdf: $(BIN)/.installed
 	$(BIN)/python scripts/generate_urdf.py
 
 clean:
-	rm -rf $(VENV) build *.egg-info
+	rm -rf $(VENV) build *.egg-info harpy_wbc/native/_build

@@ -33,7 +33,11 @@ def _cmd_info(args) -> int:
     from harpy_wbc.model.figures import robot_figures
     from harpy_wbc.model.robot import load_harpy
 
+    from harpy_wbc import native
+
     figures = robot_figures(load_harpy(args.urdf))
+    figures["wbc_tick_backend"] = ("C++ (harpy_wbc.native, built)" if native.available()
+                                   else "Python (the C++ tick is not built: python -m harpy_wbc.native)")
     if args.json:
         _write_json(figures, args.json)
         if args.json == "-":
@@ -54,6 +58,7 @@ def _cmd_info(args) -> int:
     for name, lim in figures["joint_limits"].items():
         print(f"    {name:<22} {lim['lower']:>8.2f} .. {lim['upper']:>7.2f} {lim['unit']:<3}  "
               f"effort {lim['effort']:.1f}, velocity {lim['velocity']:.1f}")
+    print(f"  whole-body tick     {figures['wbc_tick_backend']}")
     return 0
 
 
@@ -176,8 +181,10 @@ def _cmd_bench(args) -> int:
         if args.json == "-":
             return 0
     w, p = report["wbc_tick_us"], report["peer_task_us"]
-    print(f"full Harpy QP tick: median {w['median']} us, p99 {w['p99']} us over {report['ticks']} ticks")
+    py = report["wbc_python_tick_us"]
+    print(f"full Harpy QP tick ({report['wbc_backend']}): median {w['median']} us, p99 {w['p99']} us over {report['ticks']} ticks")
     print("  breakdown (median us): " + ", ".join(f"{k} {v}" for k, v in report["wbc_breakdown_us"].items()))
+    print(f"  the same tick on the Python path: median {py['median']} us, p99 {py['p99']} us")
     print(f"peer task set, ours: median {p['median']} us, p99 {p['p99']} us")
     for name, peer in report["peers"].items():
         t = peer["tick_us"]

@@ -84,17 +84,20 @@ class WbcController:
         config: the QP's weights, gains and margins.
         solver: QP backend: ``"daqp"`` (default, by measurement), ``"proxsuite"``, or a qpsolvers name.
         governor: optional ERG that filters the references (``governor(t, state, refs) -> refs``).
+        native: run the tick's state, build and DAQP solve in C++ (:mod:`harpy_wbc.native`): None when
+            built, True required, False the Python path (the same QP, tested equal).
     """
 
     def __init__(self, robot: HarpyModel, reference: Callable[[float, RobotState], References],
                  config: WbcConfig | None = None, solver: str = "daqp",
-                 governor: Callable[[float, RobotState, References], References] | None = None):
+                 governor: Callable[[float, RobotState, References], References] | None = None,
+                 native: bool | None = None):
         self.robot = robot
         self.config = config or WbcConfig()
         self.reference = reference
         self.governor = governor
-        self.state = RobotState(robot)
-        self.builder = WbcBuilder(robot, self.config)
+        self.state = RobotState(robot, native=native)
+        self.builder = WbcBuilder(robot, self.config, native=native)
         p = robot.params
         self.solver = WbcSolver(solver, max_thrust=p.thruster.max_thrust, gimbal_range=self.builder.gimbal)
         self.tau_max = p.drive.peak_torque

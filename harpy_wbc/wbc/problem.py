@@ -44,6 +44,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
+from harpy_wbc import native as native_tick
 from harpy_wbc.errors import ParameterError
 from harpy_wbc.kinematics.leg import SIDES
 from harpy_wbc.model.robot import ACTUATED_JOINTS, SPRING_JOINTS, HarpyModel
@@ -181,6 +182,7 @@ class WbcProblem:
     G: np.ndarray | None = None  # [A; C] stacked, with bounds glo <= G x <= gup (equality rows: glo = gup)
     glo: np.ndarray | None = None
     gup: np.ndarray | None = None
+    native: tuple | None = None  # (the C++ builder that wrote these buffers, them): it solves them in place
 
 
 _EYE = np.eye(3)
@@ -191,11 +193,15 @@ BIG = 1e20  # stands for infinity in bounds (proxsuite and daqp both take it)
 class WbcBuilder:
     """Builds the whole-body QP of one tick from a :class:`RobotState` and :class:`References`.
 
-    Arrays are allocated once and written into each tick.
+    Arrays are allocated once and written into each tick. When the state runs on the C++ tick
+    (``state.native``), the per-tick rows are written by its C++ twin into the same arrays (the constant
+    rows stay this class's); ``native=False`` keeps the Python path. The config is read at the first build.
     """
 
-    def __init__(self, robot: HarpyModel, config: WbcConfig | None = None):
+    def __init__(self, robot: HarpyModel, config: WbcConfig | None = None, native: bool | None = None):
         self.robot = robot
+        self.native = native
+        self._native_builder = None
         self.config = config or WbcConfig()
         p = robot.params
         nv = robot.model.nv
@@ -283,6 +289,135 @@ class WbcBuilder:
                         if name != "dynamics"}
 
     # --------------------------------------------------------------------------------------------
+    def _setup_native(self, state: RobotState) -> None:
+        """Hand the C++ builder this builder's constants and buffers (once)."""
+        mod = native_tick.load()
+        cfg, w = self.config, self.config.weights
+        c = mod.Config()
+        c.act_v, c.act_q = self.act_v.tolist(), self.act_q.tolist()
+        c.spring_v, c.spring_q = self.spring_v.tolist(), self.spring_q.tolist()
+        c.dyn_order = self._dyn_order.tolist()
+        c.tau_max = np.broadcast_to(np.asarray(self.tau_max, dtype=float), (6,)).copy()
+        c.q_lower, c.q_upper, c.v_max = self.q_lower.copy(), self.q_upper.copy(), self.v_max.copy()
+        c.chord_cos = self._chord_cos.copy()
+        c.damping = float(self.damping)
+        c.k_s, c.c_s, c.f0 = (float(x) for x in self.spring)
+        c.t_max, c.gimbal, c.beta, c.mu_eff, c.mass = float(self.t_max), float(self.gimbal), self.beta, self.mu_eff, self.mass
+        for name in ("dt", "min_normal_force", "max_normal_force", "joint_limit_horizon", "min_collective_thrust",
+                     "use_thrusters", "com_kp", "com_kd", "torso_kp", "torso_kd", "swing_kp", "swing_kd", "posture_kp",
+                     "posture_kd", "angular_momentum_kd", "contact_kv", "spring_kd"):
+            setattr(c, name, getattr(cfg, name))
+        for name in ("contact", "com", "torso", "swing", "posture", "angular_momentum", "thrust_effort",
+                     "thrust_smoothness", "thrust_net_horizontal", "thrust_tracking", "spring_damping"):
+            setattr(c, f"w_{name}", float(w.get(name, 0.0)))
+        c.set_rows([self.rows[f"friction_{s}"].start for s in SIDES], [self.rows[f"thrust_{s}"].start for s in SIDES])
+        c.row_spring, c.row_share = self.rows["spring_stops"].start, self.rows["thrust_share"].start
+        c.stop_tolerance = SPRING_STOP_TOLERANCE
+        b = mod.Builder(c)
+        self._H = np.zeros_like(self.H_const)
+        self._native_out = np.zeros(9)
+        self._native_refs = np.zeros(mod.REFS_SIZE)
+        b.bind(self.G, self.glo, self.gup, self.lb, self.ub, self._H, self.H_const, self._g, self.K, self.k,
+               self._native_out, self._native_refs)
+        self._native_builder = b
+        self._native_solve = (b, (self.G, self.glo, self.gup, self.lb, self.ub, self._H, self._g))
+        self._task_layouts: dict = {}
+
+    def _task_layout(self, key: tuple) -> dict:
+        """The ``tasks`` map of a build with these active contacts, swing feet, posture and thrust plan."""
+        layout = self._task_layouts.get(key)
+        if layout is None:
+            active, swing, posture, tracking, net = key
+            w = self.config.weights
+            tasks, r = {}, 0
+            for i in active:
+                tasks[f"contact_{SIDES[i]}"] = (slice(r, r + 3), w["contact"])
+                r += 3
+            if w.get("spring_damping", 0.0) > 0:
+                for i in active:
+                    tasks[f"spring_damping_{SIDES[i]}"] = (slice(r, r + 1), w["spring_damping"])
+                    r += 1
+            tasks["com"] = (slice(r, r + 3), w["com"])
+            tasks["torso"] = (slice(r + 3, r + 6), w["torso"])
+            r += 6
+            for side in swing:
+                tasks[f"swing_{side}"] = (slice(r, r + 3), w["swing"])
+                r += 3
+            if posture:
+                tasks["posture"] = (slice(r, r + 6), w["posture"])
+                r += 6
+            if w["angular_momentum"] > 0:
+                tasks["angular_momentum"] = (slice(r, r + 3), w["angular_momentum"])
+                r += 3
+            if tracking:
+                tasks["thrust_tracking"] = (None, w["thrust_tracking"])
+            for name in ("thrust_effort", "thrust_smoothness", "force_regularization"):
+                tasks[name] = (None, w[name])
+            if net:
+                tasks["thrust_net_horizontal"] = (None, w["thrust_net_horizontal"])
+            layout = self._task_layouts[key] = (tasks, r)
+        return layout
+
+    def _build_native(self, s: RobotState, refs: References) -> WbcProblem:
+        """:meth:`build` by the C++ twin: the references packed into one array, the rows written in C++."""
+        if self._native_builder is None:
+            self._setup_native(s)
+        r, cfg, w = self._native_refs, self.config, self.config.weights
+        r[0:3] = refs.com
+        r[3:6] = refs.com_velocity
+        r[6:9] = refs.com_acceleration
+        r[9:18] = np.ravel(refs.base_rotation)
+        r[18:21] = refs.base_angular_velocity
+        contact = refs.contact
+        alpha_l, alpha_r = contact.get("left", 0.0), contact.get("right", 0.0)
+        r[21], r[22] = alpha_l, alpha_r
+        rotations = refs.contact_rotation
+        for i, side in enumerate(SIDES):
+            R = None if rotations is None else rotations.get(side, _EYE)
+            if R is None or R is _EYE:
+                r[41 + i] = 0.0
+            else:
+                r[23 + 9 * i:32 + 9 * i] = np.ravel(R)
+                r[41 + i] = 1.0
+        r[43:47] = np.ravel(refs.thrust_prev)
+        tracking = refs.thrust_ref is not None and w.get("thrust_tracking", 0.0) > 0
+        if refs.thrust_ref is not None:
+            r[47:51] = np.ravel(refs.thrust_ref)
+        r[51] = 1.0 if refs.thrust_ref is not None else 0.0
+        r[52] = cfg.max_thrust_fraction if refs.max_thrust_fraction is None else refs.max_thrust_fraction
+        if refs.thrust_effort is None:
+            r[54] = 0.0
+        else:
+            r[53], r[54] = refs.thrust_effort, 1.0
+        swing = refs.swing
+        for i, side in enumerate(SIDES):
+            if side in swing:
+                p_ref, v_ref, a_ref = swing[side]
+                o = 55 + 9 * i
+                r[o:o + 3], r[o + 3:o + 6], r[o + 6:o + 9] = p_ref, v_ref, a_ref
+                r[73 + i] = 1.0
+            else:
+                r[73 + i] = 0.0
+        if refs.posture is not None:
+            r[75:81] = refs.posture[self.act_q]
+            r[81] = 1.0
+        else:
+            r[81] = 0.0
+        r[82], r[83] = float(self.fan_enabled[0]), float(self.fan_enabled[1])
+        n_rows = self._native_builder.build(s.native)
+        active = tuple(i for i, a in enumerate((alpha_l, alpha_r)) if a > 0.0)
+        key = (active, tuple(side for side in SIDES if side in swing), refs.posture is not None, tracking,
+               w.get("thrust_net_horizontal", 0.0) > 0 and bool(active))
+        tasks, expected = self._task_layout(key)
+        if n_rows != expected:
+            raise RuntimeError(f"the C++ builder wrote {n_rows} task rows, the layout has {expected}")
+        G, glo, gup, n_eq, out = self.G, self.glo, self.gup, self.n_eq, self._native_out
+        return WbcProblem(H=self._H, g=self._g, A=G[:n_eq], b=glo[:n_eq], C=G[n_eq:], l=glo[n_eq:], u=gup[n_eq:],
+                          lb=self.lb, ub=self.ub, eq_rows=self.eq_rows, in_rows=self.in_rows, tasks=tasks,
+                          task_rows=(self.K[:n_rows], self.k[:n_rows]), torque_map=(G[8:14], out[0:6].copy()),
+                          layout=self.layout, thrust_lag=(self.beta, out[6:8].copy()), G=G, glo=glo, gup=gup,
+                          native=self._native_solve)
+
     def _constant_cost(self) -> None:
         """The cost terms that do not change between ticks (diagonal regularisations)."""
         w, L, n = self.config.weights, self.layout, self.n
@@ -308,6 +443,8 @@ class WbcBuilder:
         w = cfg.weights
         if self.H_const is None:
             self._constant_cost()
+        if s.native is not None and self.native is not False:
+            return self._build_native(s, refs)
         G, glo, gup, lb, ub, rows = self.G, self.glo, self.gup, self.lb, self.ub, self.rows
         order = self._dyn_order
         n_eq = self.n_eq

@@ -92,6 +92,26 @@ class WbcSolver:
         self.max_thrust = max_thrust
         self.gimbal_range = gimbal_range
         self._qp = None
+        self._x = self._sol = None
+
+    def _solve_native(self, p: WbcProblem) -> WbcSolution:
+        """DAQP called from C++ on the builder's own buffers, the command unpacked there too."""
+        n = p.H.shape[0]
+        if self._x is None or self._x.size != n:
+            self._x, self._sol = np.zeros(n), np.zeros(12)
+        t0 = time.perf_counter()
+        flag = p.native[0].solve(self._x, self._sol, self.max_thrust, self.gimbal_range)
+        solve_us = (time.perf_counter() - t0) * 1e6
+        x, sol = self._x.copy(), self._sol
+        if flag != 1:
+            status = f"daqp exit flag {flag}"
+        elif not sol[10] <= self.tolerance:  # NaN-safe
+            status = f"solved, but the solution violates its constraints by {sol[10]:.2e}"
+        else:
+            return WbcSolution(ok=True, status="solved", x=x, dv=x[:14], forces=x[14:20].reshape(2, 3),
+                               thrust=x[20:24].reshape(2, 2), torque=sol[0:6].copy(), thrust_command=sol[6:8].copy(),
+                               gimbal=sol[8:10].copy(), stop_forces=x[24:26], solve_us=solve_us)
+        return WbcSolution(ok=False, status=status, x=x, diagnosis=diagnose(p, self), solve_us=solve_us)
 
     def _proxsuite(self, p: WbcProblem) -> tuple[np.ndarray, bool, str]:
         n, n_eq, n_in = p.H.shape[0], p.A.shape[0], p.C.shape[0]
@@ -154,6 +174,9 @@ class WbcSolver:
         return self._qpsolvers(p, solver.split(":", 1)[1])
 
     def solve(self, p: WbcProblem) -> WbcSolution:
+        if p.native is not None and self.solver == "daqp" and all(
+                a is b for a, b in zip((p.G, p.glo, p.gup, p.lb, p.ub, p.H, p.g), p.native[1])):
+            return self._solve_native(p)
         t0 = time.perf_counter()
         x, ok, status = self._raw(p)
         solve_us = (time.perf_counter() - t0) * 1e6
@@ -201,6 +224,7 @@ def relaxed(p: WbcProblem, name: str) -> WbcProblem:
     q.A, q.b, q.C, q.l, q.u, q.lb, q.ub = p.A.copy(), p.b.copy(), p.C.copy(), p.l.copy(), p.u.copy(), p.lb.copy(), p.ub.copy()
     q.H, q.g = p.H.copy(), p.g.copy()
     q.G = q.glo = q.gup = None  # the relaxed copy is solved from A, b, C, l, u
+    q.native = None
     if name in p.eq_rows:
         rows = p.eq_rows[name]
         q.A[rows] = 0.0

@@ -15,13 +15,23 @@ nonlinear effects ``h`` (Coriolis, centrifugal, gravity), and for each frame the
 * the CoM: :math:`J_{com}`, drift; the centroidal map :math:`A_g` and drift :math:`\dot A_g v`.
 
 All Jacobians are in ``LOCAL_WORLD_ALIGNED`` (frame origin, world axes).
+
+**Backends.** With the C++ tick built (:mod:`harpy_wbc.native`), ``update`` runs the same computation in
+C++ and the attributes are read-only views of its buffers (the small vectors a reference source keeps,
+positions, CoM and base pose, are copies); otherwise, or with ``native=False``, it runs in Python.
+At construction the C++ model is checked against the Python one (mass matrix and nonlinear effects at
+a test configuration): a model changed in Python after loading falls back to the Python path, with a warning.
 """
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pinocchio as pin
 
+from harpy_wbc import native as native_tick
+from harpy_wbc.errors import ParameterError
 from harpy_wbc.model.robot import BASE_FRAME, FOOT_FRAMES, THRUSTER_FRAMES, HarpyModel
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
@@ -31,10 +41,46 @@ def skew(w: np.ndarray) -> np.ndarray:
     return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
 
 
-class RobotState:
-    """Pinocchio quantities of ``(q, v)`` for the whole-body QP (SI units, world frame)."""
+def _native_prototype(robot: HarpyModel):
+    """The C++ state for ``robot`` (its URDF parsed once per robot and checked), or None with the reason."""
+    cached = getattr(robot, "_native_prototype", None)
+    if cached is not None:
+        return cached
+    module = native_tick.load()
+    if module is None:
+        result = (None, "the C++ tick is not built (python -m harpy_wbc.native)")
+    else:
+        proto = module.State(str(robot.urdf_path), robot.model.armature.copy(), list(FOOT_FRAMES), list(THRUSTER_FRAMES),
+                             BASE_FRAME, robot.params.geometry.foot_radius)
+        m = robot.model
+        q = robot.q_neutral.copy()
+        q[7:] += 0.05
+        v = np.linspace(-0.3, 0.3, m.nv)
+        reason = None
+        if (proto.nq, proto.nv) != (m.nq, m.nv):
+            reason = "the C++ model's dimensions differ from the Python model's"
+        else:
+            d = m.createData()
+            M = pin.crba(m, d, q, pin.Convention.WORLD)
+            M = np.triu(M) + np.triu(M, 1).T
+            h = pin.nonLinearEffects(m, d, q, v)
+            proto.update(q, v)
+            if not (np.allclose(proto.M, M, atol=1e-9) and np.allclose(proto.h, h, atol=1e-9)):
+                reason = "the Python model was changed after loading (its mass matrix differs from the URDF's)"
+        result = (None, reason) if reason else (proto, None)
+    robot._native_prototype = result
+    return result
 
-    def __init__(self, robot: HarpyModel):
+
+class RobotState:
+    """Pinocchio quantities of ``(q, v)`` for the whole-body QP (SI units, world frame).
+
+    Args:
+        robot: the model.
+        native: use the C++ tick (True: required, raise if unavailable; None: when built; False: never).
+    """
+
+    def __init__(self, robot: HarpyModel, native: bool | None = None):
         self.robot = robot
         self.model = robot.model
         self.data = robot.model.createData()
@@ -47,8 +93,44 @@ class RobotState:
         self._thruster_ids = [robot.frame_ids[name] for name in THRUSTER_FRAMES]
         self._base_id = robot.frame_ids[BASE_FRAME]
         self._lower = np.tril_indices(self.nv, -1)
+        self.native = None  # the C++ state, when in use
+        if native is not False:
+            proto, reason = _native_prototype(robot)
+            if proto is None and native:
+                raise ParameterError(f"native=True, but {reason}")
+            if proto is None and reason and "changed" in reason:
+                warnings.warn(f"RobotState: {reason}; using the Python path", stacklevel=2)
+            if proto is not None:
+                self.native = type(proto)(proto)
+                self._bind_native_views()
+
+    def _bind_native_views(self) -> None:
+        n = self.native
+        self.M, self.h, self.J_com, self.A_g = n.M, n.h, n.J_com, n.A_g
+        self._feet = [{"J": n.foot_J(i), "drift": n.foot_drift(i), "Jc": n.foot_Jc(i),
+                       "contact_drift": n.foot_contact_drift(i)} for i in range(2)]
+        self._fans = [{"J": n.thruster_J(j), "R": n.thruster_R(j)} for j in range(2)]
+        self._positions = [n.foot_position(0), n.foot_position(1), n.thruster_position(0), n.thruster_position(1)]
+        self._com, self._com_velocity, self._com_drift = n.com, n.com_velocity, n.com_drift
+        self._base_rotation, self._base_position = n.base_rotation, n.base_position
+        self.momentum, self.momentum_drift = n.momentum, n.momentum_drift
+
+    def _update_native(self, q: np.ndarray, v: np.ndarray) -> "RobotState":
+        self.native.update(np.asarray(q, dtype=float), np.asarray(v, dtype=float))
+        self.q, self.v = q, v
+        pos = self._positions
+        self.foot = {FOOT_FRAMES[i]: dict(self._feet[i], position=pos[i].copy()) for i in range(2)}
+        self.thruster = {THRUSTER_FRAMES[j]: dict(self._fans[j], position=pos[2 + j].copy()) for j in range(2)}
+        self.base_rotation = self._base_rotation.copy()
+        self.base_position = self._base_position.copy()
+        self.com = self._com.copy()
+        self.com_velocity = self._com_velocity.copy()
+        self.com_drift = self._com_drift
+        return self
 
     def update(self, q: np.ndarray, v: np.ndarray) -> "RobotState":
+        if self.native is not None:
+            return self._update_native(q, v)
         m, d = self.model, self.data
         self.q, self.v = q, v
         pin.forwardKinematics(m, d, q, v, self._zero)

@@ -1,0 +1,533 @@
+// The whole-body tick's hot path in C++: the Pinocchio state of RobotState.update and the per-tick part of
+// WbcBuilder.build, written into the Python builder's own numpy buffers (no copies).
+//
+// The Python code in harpy_wbc/wbc/state.py and harpy_wbc/wbc/problem.py is the reference: this file mirrors
+// it line for line, and tests/test_native.py checks that both give the same matrices to 1e-10.
+// Constant rows (gimbal cones, chord directions, the spring-stop columns, the thrust-share row) are set up by
+// the Python builder once; only what changes per tick is written here. SI units, world frame, as there.
+
+#include <pinocchio/algorithm/center-of-mass.hpp>
+#include <pinocchio/algorithm/centroidal.hpp>
+#include <pinocchio/algorithm/crba.hpp>
+#include <pinocchio/algorithm/frames.hpp>
+#include <pinocchio/algorithm/jacobian.hpp>
+#include <pinocchio/algorithm/kinematics.hpp>
+#include <pinocchio/algorithm/rnea.hpp>
+#include <pinocchio/parsers/urdf.hpp>
+#include <pinocchio/spatial/explog.hpp>
+
+#include <pybind11/eigen.h>
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+extern "C" {
+#include "api.h"  // DAQP (vendored in harpy_wbc/native/daqp, MIT licence)
+}
+
+#include <array>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace py = pybind11;
+namespace pin = pinocchio;
+
+using Vec = Eigen::VectorXd;
+using Vec3 = Eigen::Vector3d;
+using Mat3 = Eigen::Matrix3d;
+using Mat = Eigen::MatrixXd;
+using RowMat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+using RowMap = Eigen::Map<RowMat>;
+using VecMap = Eigen::Map<Vec>;
+
+static const double BIG = 1e20;
+
+// ------------------------------------------------------------------------------------------------
+// State: the Pinocchio quantities of (q, v) (see harpy_wbc/wbc/state.py)
+struct State {
+  pin::Model model;
+  pin::Data data;
+  int nv = 0;
+  std::array<pin::FrameIndex, 2> foot_ids{}, thruster_ids{};
+  pin::FrameIndex base_id = 0;
+  Mat3 offset_skew = Mat3::Zero();
+  Vec q, v, zero;
+  // outputs (row-major where Python reads them as numpy matrices)
+  RowMat M, J_com, A_g;
+  Vec h;
+  std::array<RowMat, 2> foot_J, foot_Jc, thruster_J;
+  std::array<Vec3, 2> foot_position, foot_drift, foot_contact_drift, thruster_position;
+  std::array<RowMat, 2> thruster_R;
+  RowMat base_rotation;
+  Vec3 base_position, com, com_velocity, com_drift;
+  Eigen::Matrix<double, 6, 1> momentum, momentum_drift;
+  pin::Data::Matrix6x J6;
+
+  State(const std::string &urdf, const Vec &armature, const std::vector<std::string> &feet,
+        const std::vector<std::string> &thrusters, const std::string &base, double foot_radius) {
+    pin::urdf::buildModel(urdf, pin::JointModelFreeFlyer(), model, false, true);
+    if (armature.size() != model.nv) throw std::invalid_argument("armature has the wrong size for the URDF's model");
+    model.armature = armature;
+    data = pin::Data(model);
+    nv = model.nv;
+    for (int i = 0; i < 2; ++i) {
+      if (!model.existFrame(feet[i]) || !model.existFrame(thrusters[i]))
+        throw std::invalid_argument("the URDF lacks a foot or thruster frame");
+      foot_ids[i] = model.getFrameId(feet[i]);
+      thruster_ids[i] = model.getFrameId(thrusters[i]);
+    }
+    base_id = model.getFrameId(base);
+    // contact point offset d = (0, 0, -r): [d]x
+    offset_skew << 0.0, foot_radius, 0.0, -foot_radius, 0.0, 0.0, 0.0, 0.0, 0.0;
+    zero = Vec::Zero(nv);
+    M = RowMat::Zero(nv, nv);
+    J_com = RowMat::Zero(3, nv);
+    A_g = RowMat::Zero(6, nv);
+    h = Vec::Zero(nv);
+    J6 = pin::Data::Matrix6x::Zero(6, nv);
+    for (int i = 0; i < 2; ++i) {
+      foot_J[i] = RowMat::Zero(3, nv);
+      foot_Jc[i] = RowMat::Zero(3, nv);
+      thruster_J[i] = RowMat::Zero(3, nv);
+      thruster_R[i] = RowMat::Identity(3, 3);
+    }
+    base_rotation = RowMat::Identity(3, 3);
+  }
+
+  void update(const Eigen::Ref<const Vec> &q_in, const Eigen::Ref<const Vec> &v_in) {
+    if (q_in.size() != model.nq || v_in.size() != model.nv) throw std::invalid_argument("q or v has the wrong size");
+    q = q_in;
+    v = v_in;
+    pin::forwardKinematics(model, data, q, v, zero);
+    pin::updateFramePlacements(model, data);
+    pin::computeJointJacobians(model, data);
+    pin::crba(model, data, q, pin::Convention::WORLD);
+    M = data.M;
+    M.triangularView<Eigen::StrictlyLower>() = M.transpose().triangularView<Eigen::StrictlyLower>();
+    h = pin::nonLinearEffects(model, data, q, v);
+    for (int i = 0; i < 2; ++i) {
+      J6.setZero();
+      pin::getFrameJacobian(model, data, foot_ids[i], pin::LOCAL_WORLD_ALIGNED, J6);
+      const Eigen::Matrix<double, 6, 1> acc =
+          pin::getFrameClassicalAcceleration(model, data, foot_ids[i], pin::LOCAL_WORLD_ALIGNED).toVector();
+      foot_J[i] = J6.topRows<3>();
+      foot_Jc[i] = J6.topRows<3>() - offset_skew * J6.bottomRows<3>();
+      foot_position[i] = data.oMf[foot_ids[i]].translation();
+      foot_drift[i] = acc.head<3>();
+      foot_contact_drift[i] = acc.head<3>() - offset_skew * acc.tail<3>();
+    }
+    for (int j = 0; j < 2; ++j) {
+      J6.setZero();
+      pin::getFrameJacobian(model, data, thruster_ids[j], pin::LOCAL_WORLD_ALIGNED, J6);
+      thruster_J[j] = J6.topRows<3>();
+      thruster_R[j] = data.oMf[thruster_ids[j]].rotation();
+      thruster_position[j] = data.oMf[thruster_ids[j]].translation();
+    }
+    base_rotation = data.oMf[base_id].rotation();
+    base_position = data.oMf[base_id].translation();
+    com = pin::centerOfMass(model, data, q, v, zero);
+    com_velocity = data.vcom[0];
+    com_drift = data.acom[0];
+    J_com = pin::jacobianCenterOfMass(model, data, false);
+    A_g = pin::computeCentroidalMap(model, data, q);
+    pin::computeCentroidalMomentumTimeVariation(model, data, q, v, zero);
+    momentum = data.hg.toVector();
+    momentum_drift = data.dhg.toVector();
+  }
+};
+
+// ------------------------------------------------------------------------------------------------
+// Builder: the per-tick rows of the QP (see WbcBuilder.build), written into numpy buffers bound once
+struct Config {
+  // indices (Pinocchio layout)
+  std::vector<int> act_v, act_q, spring_v, spring_q, dyn_order;
+  Vec tau_max, q_lower, q_upper, v_max, chord_cos;
+  double damping = 0, k_s = 0, c_s = 0, f0 = 0, t_max = 0, gimbal = 0, beta = 0, mu_eff = 0, mass = 0;
+  double dt = 0.002, min_normal_force = 0, max_normal_force = 0, joint_limit_horizon = 0.02;
+  double min_collective_thrust = 0.0;
+  bool use_thrusters = true;
+  double com_kp = 0, com_kd = 0, torso_kp = 0, torso_kd = 0, swing_kp = 0, swing_kd = 0, posture_kp = 0,
+         posture_kd = 0, angular_momentum_kd = 0, contact_kv = 0, spring_kd = 0;
+  // weights (w) and their square roots (sq)
+  double w_contact = 0, w_com = 0, w_torso = 0, w_swing = 0, w_posture = 0, w_angular_momentum = 0,
+         w_thrust_effort = 0, w_thrust_smoothness = 0, w_thrust_net_horizontal = 0, w_thrust_tracking = 0,
+         w_spring_damping = 0;
+  // row starts in G
+  int row_friction[2] = {0, 0}, row_thrust[2] = {0, 0}, row_spring = 0, row_share = 0;
+  double stop_tolerance = 1e-3;
+};
+
+// The per-tick references, packed by the Python wrapper (harpy_wbc/native/__init__.py, REFS_LAYOUT)
+enum RefSlot {
+  R_COM = 0, R_COM_VEL = 3, R_COM_ACC = 6, R_BASE_ROT = 9, R_BASE_W = 18, R_ALPHA = 21, R_CONTACT_ROT = 23,
+  R_HAS_CONTACT_ROT = 41, R_THRUST_PREV = 43, R_THRUST_REF = 47, R_HAS_THRUST_REF = 51, R_FRACTION = 52,
+  R_EFFORT = 53, R_HAS_EFFORT = 54, R_SWING = 55, R_HAS_SWING = 73, R_POSTURE = 75, R_HAS_POSTURE = 81,
+  R_FAN_ENABLED = 82, R_SIZE = 84
+};
+
+struct Builder {
+  Config c;
+  py::array_t<double> G_, glo_, gup_, lb_, ub_, H_, Hc_, g_, K_, k_, out_, refs_;
+  int n = 0, nv = 0, m_rows = 0, k_rows = 0;
+
+  // DAQP's arrays: bounds [lb; glo], [ub; gup], the constraint states, the multipliers
+  Vec bu, bl, lam;
+  std::vector<int> sense;
+  int n_eq = 8;
+
+  explicit Builder(const Config &config) : c(config) {}
+
+  static double *ptr(py::array_t<double> &a) { return a.mutable_data(); }
+
+  void bind(py::array_t<double> G, py::array_t<double> glo, py::array_t<double> gup, py::array_t<double> lb,
+            py::array_t<double> ub, py::array_t<double> H, py::array_t<double> H_const, py::array_t<double> g,
+            py::array_t<double> K, py::array_t<double> k, py::array_t<double> out, py::array_t<double> refs) {
+    auto c_contiguous = [](const py::array_t<double> &a, const char *name) {
+      if (!(a.flags() & py::array::c_style)) throw std::invalid_argument(std::string(name) + " must be C-contiguous");
+    };
+    c_contiguous(G, "G"); c_contiguous(H, "H"); c_contiguous(H_const, "H_const"); c_contiguous(K, "K");
+    G_ = G; glo_ = glo; gup_ = gup; lb_ = lb; ub_ = ub; H_ = H; Hc_ = H_const; g_ = g; K_ = K; k_ = k; out_ = out;
+    refs_ = refs;
+    m_rows = static_cast<int>(G.shape(0));
+    n = static_cast<int>(G.shape(1));
+    k_rows = static_cast<int>(K.shape(0));
+    nv = static_cast<int>(K.shape(1));
+    if (refs.size() < R_SIZE) throw std::invalid_argument("refs buffer too small");
+    if (out.size() < 9) throw std::invalid_argument("out buffer too small");
+    bu.resize(n + m_rows);
+    bl.resize(n + m_rows);
+    lam.resize(n + m_rows);
+    sense.assign(n + m_rows, 0);
+  }
+
+  // Solves the bound QP with DAQP (as harpy_wbc.wbc.solve's Python path does) and unpacks the command.
+  // x_out: the solution (n); sol: [torque (6), thrust command (2, N), gimbal (2, rad), largest constraint
+  // violation, DAQP iterations]. Returns DAQP's exit flag (1: optimal).
+  int solve(py::array_t<double> x_out, py::array_t<double> sol_out, double max_thrust, double gimbal_range) {
+    if (x_out.size() != n || sol_out.size() < 12) throw std::invalid_argument("solve buffers have the wrong size");
+    RowMap G(ptr(G_), m_rows, n);
+    VecMap glo(ptr(glo_), m_rows), gup(ptr(gup_), m_rows), lb(ptr(lb_), n), ub(ptr(ub_), n), out(ptr(out_), out_.size());
+    VecMap x(x_out.mutable_data(), n), sol(sol_out.mutable_data(), sol_out.size());
+    bu.head(n) = ub;
+    bu.tail(m_rows) = gup;
+    bl.head(n) = lb;
+    bl.tail(m_rows) = glo;
+    std::fill(sense.begin(), sense.end(), 0);
+    for (int k = 0; k < n_eq; ++k) sense[n + k] = 5;  // active and immutable: an equality
+    DAQPProblem qp = {n, n + m_rows, n, ptr(H_), ptr(g_), G.data(), bu.data(), bl.data(), sense.data(), nullptr, 0, 0};
+    DAQPSettings settings;
+    daqp_default_settings(&settings);
+    DAQPResult res;
+    res.x = x.data();
+    res.lam = lam.data();
+    daqp_quadprog(&res, &qp, &settings);
+    const Vec gx = G * x;
+    double violation = 0.0;
+    for (int i = 0; i < m_rows; ++i) violation = std::max(violation, std::max(glo[i] - gx[i], gx[i] - gup[i]));
+    for (int i = 0; i < n; ++i) violation = std::max(violation, std::max(lb[i] - x[i], x[i] - ub[i]));
+    if (!x.allFinite()) violation = NAN;
+    sol.head<6>() = G.middleRows(8, 6) * x + out.head<6>();
+    const double beta = c.beta;
+    for (int j = 0; j < 2; ++j) {
+      const double tx = x[nv + 6 + 2 * j], tz = x[nv + 7 + 2 * j];
+      const double magnitude = std::sqrt(tx * tx + tz * tz);
+      const double command = beta < 1.0 ? (magnitude - beta * out[6 + j]) / (1.0 - beta) : magnitude;
+      sol[6 + j] = std::min(std::max(command, 0.0), max_thrust);
+      sol[8 + j] = tz > 1e-9 ? std::min(std::max(std::atan2(tx, tz), -gimbal_range), gimbal_range) : 0.0;
+    }
+    sol[10] = violation;
+    sol[11] = res.iter;
+    return res.exitflag;
+  }
+
+  // returns the number of task rows written into K, k; out = [t0 (6), |T_prev| (2), spare]
+  int build(const State &s) {
+    RowMap G(ptr(G_), m_rows, n), H(ptr(H_), n, n), K(ptr(K_), k_rows, nv);
+    const RowMap Hc(ptr(Hc_), n, n);
+    VecMap glo(ptr(glo_), m_rows), gup(ptr(gup_), m_rows), lb(ptr(lb_), n), ub(ptr(ub_), n), g(ptr(g_), n),
+        kk(ptr(k_), k_rows), out(ptr(out_), out_.size());
+    const double *r = refs_.data();
+    const auto &q = s.q;
+    const auto &v = s.v;
+
+    // ---- dynamics rows: M dv - Jc^T f - B t - E lambda = tau_p - h (+ tau on the actuated rows)
+    Vec rhs = -s.h;
+    for (int k = 0; k < 2; ++k) rhs[c.spring_v[k]] -= c.f0 + c.k_s * q[c.spring_q[k]] + c.c_s * v[c.spring_v[k]];
+    for (int a = 0; a < 6; ++a) rhs[c.act_v[a]] -= c.damping * v[c.act_v[a]];
+    Eigen::Matrix<double, Eigen::Dynamic, 2> B[2];
+    for (int j = 0; j < 2; ++j) {
+      B[j].resize(nv, 2);
+      B[j].col(0) = s.thruster_J[j].transpose() * s.thruster_R[j].col(0);
+      B[j].col(1) = s.thruster_J[j].transpose() * s.thruster_R[j].col(2);
+    }
+    for (int row = 0; row < 14; ++row) {
+      const int o = c.dyn_order[row];
+      G.row(row).head(nv) = s.M.row(o);
+      for (int i = 0; i < 2; ++i)
+        for (int col = 0; col < 3; ++col) G(row, nv + 3 * i + col) = -s.foot_Jc[i](col, o);
+      for (int j = 0; j < 2; ++j)
+        for (int col = 0; col < 2; ++col) G(row, nv + 6 + 2 * j + col) = -B[j](o, col);
+      const double value = rhs[o];
+      if (row < 8) {
+        glo[row] = gup[row] = value;
+      } else {
+        const double t0 = -value;
+        out[row - 8] = t0;
+        glo[row] = -c.tau_max[row - 8] - t0;
+        gup[row] = c.tau_max[row - 8] - t0;
+      }
+    }
+
+    // ---- friction pyramids and normal-force ramps
+    lb.setConstant(-BIG);
+    ub.setConstant(BIG);
+    bool active[2] = {false, false};
+    Mat3 contact_R[2];
+    for (int i = 0; i < 2; ++i) {
+      double alpha = r[R_ALPHA + i];
+      alpha = alpha < 0.0 ? 0.0 : (alpha > 1.0 ? 1.0 : alpha);
+      const int fr = c.row_friction[i];
+      const int fs = nv + 3 * i;
+      contact_R[i] = r[R_HAS_CONTACT_ROT + i] > 0.5
+                         ? Mat3(Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(r + R_CONTACT_ROT + 9 * i))
+                         : Mat3::Identity();
+      G.block(fr, fs, 5, 3).setZero();
+      if (alpha > 0.0) {
+        active[i] = true;
+        const Vec3 t1 = contact_R[i].col(0), t2 = contact_R[i].col(1), nrm = contact_R[i].col(2);
+        const double mu = c.mu_eff;
+        G.block(fr, fs, 1, 3) = (t1 - mu * nrm).transpose();
+        G.block(fr + 1, fs, 1, 3) = (-t1 - mu * nrm).transpose();
+        G.block(fr + 2, fs, 1, 3) = (t2 - mu * nrm).transpose();
+        G.block(fr + 3, fs, 1, 3) = (-t2 - mu * nrm).transpose();
+        G.block(fr + 4, fs, 1, 3) = nrm.transpose();
+        for (int k = 0; k < 4; ++k) { glo[fr + k] = -BIG; gup[fr + k] = 0.0; }
+        glo[fr + 4] = alpha * c.min_normal_force;
+        gup[fr + 4] = alpha * c.max_normal_force;
+      } else {
+        for (int k = 0; k < 5; ++k) { glo[fr + k] = -BIG; gup[fr + k] = BIG; }
+        for (int k = 0; k < 3; ++k) lb[fs + k] = ub[fs + k] = 0.0;
+      }
+    }
+    const bool any_active = active[0] || active[1];
+
+    // ---- thrust: reachable magnitude (spin-up lag), one way
+    const double beta = c.beta;
+    double prev[2][2], mags[2];
+    for (int j = 0; j < 2; ++j) {
+      prev[j][0] = r[R_THRUST_PREV + 2 * j];
+      prev[j][1] = r[R_THRUST_PREV + 2 * j + 1];
+      mags[j] = std::sqrt(prev[j][0] * prev[j][0] + prev[j][1] * prev[j][1]);
+      out[6 + j] = mags[j];
+    }
+    const int n_ch = static_cast<int>(c.chord_cos.size());
+    for (int j = 0; j < 2; ++j) {
+      const int tr = c.row_thrust[j];
+      const int ts = nv + 6 + 2 * j;
+      for (int ch = 0; ch < n_ch; ++ch) gup[tr + 2 + ch] = (beta * mags[j] + (1.0 - beta) * c.t_max) * c.chord_cos[ch];
+      if (mags[j] > 1e-6) {
+        G(tr + 2 + n_ch, ts) = prev[j][0] / mags[j];
+        G(tr + 2 + n_ch, ts + 1) = prev[j][1] / mags[j];
+      } else {
+        G(tr + 2 + n_ch, ts) = 0.0;
+        G(tr + 2 + n_ch, ts + 1) = 1.0;
+      }
+      glo[tr + 2 + n_ch] = c.use_thrusters ? beta * mags[j] : -BIG;
+      lb[ts + 1] = 0.0;
+      if (c.gimbal == 0.0) lb[ts] = ub[ts] = 0.0;
+      if (!c.use_thrusters || r[R_FAN_ENABLED + j] < 0.5) lb[ts] = ub[ts] = lb[ts + 1] = ub[ts + 1] = 0.0;
+    }
+
+    // ---- ankle springs on their preload stop
+    for (int k = 0; k < 2; ++k) {
+      const bool on_stop = q[c.spring_q[k]] < c.stop_tolerance;
+      glo[c.row_spring + k] = on_stop ? 0.0 : -BIG;
+      gup[c.row_spring + k] = (on_stop && !active[k]) ? 0.0 : BIG;
+      lb[nv + 10 + k] = 0.0;
+      ub[nv + 10 + k] = on_stop ? BIG : 0.0;
+    }
+
+    // ---- the fans' share of the weight (never below what the spin-down lag leaves)
+    const double tan_g = std::tan(c.gimbal);
+    double floor = 0.0;
+    for (int j = 0; j < 2; ++j) {
+      if (mags[j] > 1e-6) {
+        const double sin_th = std::abs(prev[j][0]) / mags[j], cos_th = prev[j][1] / mags[j];
+        floor += beta * mags[j] / std::max(sin_th * tan_g + cos_th, 1e-6);
+      }
+    }
+    const double fraction = r[R_FRACTION];
+    const double cap = std::max(fraction * c.mass * 9.81, floor * 1.0001 + 1e-9);
+    gup[c.row_share] = any_active ? cap : BIG;
+    if (c.min_collective_thrust > 0) {
+      const double chord_min = c.chord_cos.minCoeff();
+      double reach = 0.0;
+      for (int j = 0; j < 2; ++j)
+        if (r[R_FAN_ENABLED + j] > 0.5) reach += (beta * mags[j] + (1.0 - beta) * c.t_max) * chord_min;
+      glo[c.row_share] = std::min(std::min(c.min_collective_thrust, 0.98 * reach), 0.98 * gup[c.row_share]);
+    } else {
+      glo[c.row_share] = -BIG;
+    }
+
+    // ---- joint limits through acceleration bounds
+    const double hz = c.joint_limit_horizon;
+    for (int a = 0; a < 6; ++a) {
+      const double qa = q[c.act_q[a]], va = v[c.act_v[a]];
+      const double a_lo = std::max(2.0 * (c.q_lower[a] - qa - va * hz) / (hz * hz), (-c.v_max[a] - va) / c.dt);
+      const double a_hi = std::min(2.0 * (c.q_upper[a] - qa - va * hz) / (hz * hz), (c.v_max[a] - va) / c.dt);
+      lb[c.act_v[a]] = std::min(a_lo, a_hi);
+      ub[c.act_v[a]] = a_hi;
+    }
+
+    // ---- tasks on the accelerations, stacked: rows K (scaled by sqrt(w)), targets k
+    int row = 0;
+    const double sq_contact = std::sqrt(c.w_contact);
+    for (int i = 0; i < 2; ++i) {
+      if (!active[i]) continue;
+      K.middleRows(row, 3) = sq_contact * s.foot_Jc[i];
+      const Vec3 vc = s.foot_Jc[i] * v;
+      const Vec3 normal = contact_R[i].col(2);
+      const Vec3 vt = vc - normal.dot(vc) * normal;
+      kk.segment<3>(row) = sq_contact * (-s.foot_contact_drift[i] - c.contact_kv * vt);
+      row += 3;
+    }
+    if (c.w_spring_damping > 0) {
+      const double sq = std::sqrt(c.w_spring_damping);
+      for (int i = 0; i < 2; ++i) {
+        if (!active[i]) continue;
+        const int vi = c.spring_v[i];
+        K.row(row).setZero();
+        K(row, vi) = sq;
+        kk[row] = sq * (-c.spring_kd * v[vi]);
+        row += 1;
+      }
+    }
+    {
+      const Eigen::Map<const Vec3> ref(r + R_COM), ref_v(r + R_COM_VEL), ref_a(r + R_COM_ACC);
+      const Vec3 a_com = ref_a + c.com_kp * (ref - s.com) + c.com_kd * (ref_v - s.com_velocity);
+      const double sq = std::sqrt(c.w_com);
+      K.middleRows(row, 3) = sq * s.J_com;
+      kk.segment<3>(row) = sq * (a_com - s.com_drift);
+      row += 3;
+    }
+    {
+      const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> R_ref(r + R_BASE_ROT);
+      const Mat3 R_base = s.base_rotation;
+      const Vec3 err = pin::log3(Mat3(R_ref.transpose() * R_base));
+      const Eigen::Map<const Vec3> w_ref(r + R_BASE_W);
+      const double sq = std::sqrt(c.w_torso);
+      K.middleRows(row, 3).setZero();
+      for (int a = 0; a < 3; ++a) K(row + a, 3 + a) = sq;
+      kk.segment<3>(row) = sq * (-c.torso_kp * err + c.torso_kd * (w_ref - v.segment<3>(3)));
+      row += 3;
+    }
+    for (int i = 0; i < 2; ++i) {
+      if (r[R_HAS_SWING + i] < 0.5) continue;
+      const Eigen::Map<const Vec3> p_ref(r + R_SWING + 9 * i), v_ref(r + R_SWING + 9 * i + 3),
+          a_ref(r + R_SWING + 9 * i + 6);
+      const Vec3 a_des = a_ref + c.swing_kp * (p_ref - s.foot_position[i]) + c.swing_kd * (v_ref - s.foot_J[i] * v);
+      const double sq = std::sqrt(c.w_swing);
+      K.middleRows(row, 3) = sq * s.foot_J[i];
+      kk.segment<3>(row) = sq * (a_des - s.foot_drift[i]);
+      row += 3;
+    }
+    if (r[R_HAS_POSTURE] > 0.5) {
+      const double sq = std::sqrt(c.w_posture);
+      K.middleRows(row, 6).setZero();
+      for (int a = 0; a < 6; ++a) {
+        K(row + a, c.act_v[a]) = sq;
+        kk[row + a] = sq * (c.posture_kp * (r[R_POSTURE + a] - q[c.act_q[a]]) - c.posture_kd * v[c.act_v[a]]);
+      }
+      row += 6;
+    }
+    if (c.w_angular_momentum > 0) {
+      const double sq = std::sqrt(c.w_angular_momentum);
+      K.middleRows(row, 3) = sq * s.A_g.bottomRows<3>();
+      kk.segment<3>(row) = sq * (-c.angular_momentum_kd * s.momentum.tail<3>() - s.momentum_drift.tail<3>());
+      row += 3;
+    }
+
+    // ---- cost
+    H = Hc;
+    const auto Kr = K.topRows(row);
+    H.topLeftCorner(nv, nv).noalias() += Kr.transpose() * Kr;
+    g.head(nv).noalias() = -(Kr.transpose() * kk.head(row));
+    const int t0i = nv + 6;
+    for (int a = 0; a < 4; ++a) g[t0i + a] = -c.w_thrust_smoothness * r[R_THRUST_PREV + a];
+    if (r[R_HAS_EFFORT] > 0.5)
+      for (int a = 0; a < 4; ++a) H(t0i + a, t0i + a) += r[R_EFFORT] - c.w_thrust_effort;
+    if (r[R_HAS_THRUST_REF] > 0.5 && c.w_thrust_tracking > 0) {
+      for (int a = 0; a < 4; ++a) {
+        H(t0i + a, t0i + a) += c.w_thrust_tracking;
+        g[t0i + a] -= c.w_thrust_tracking * r[R_THRUST_REF + a];
+      }
+    }
+    if (c.w_thrust_net_horizontal > 0 && any_active) {
+      const double wh = c.w_thrust_net_horizontal;
+      H(t0i, t0i) += wh;
+      H(t0i + 2, t0i + 2) += wh;
+      H(t0i, t0i + 2) += wh;
+      H(t0i + 2, t0i) += wh;
+    }
+    return row;
+  }
+};
+
+// ------------------------------------------------------------------------------------------------
+PYBIND11_MODULE(_wbc_tick, m) {
+  m.doc() = "harpy_wbc's whole-body tick in C++ (Pinocchio state and QP build); see harpy_wbc.native";
+  m.attr("REFS_SIZE") = static_cast<int>(R_SIZE);
+  auto ref = py::return_value_policy::reference_internal;
+  py::class_<State>(m, "State")
+      .def(py::init<const std::string &, const Vec &, const std::vector<std::string> &, const std::vector<std::string> &,
+                    const std::string &, double>())
+      .def(py::init<const State &>(), "a copy of a state (the model parsed once, a Data of its own)")
+      .def("update", &State::update, py::arg("q"), py::arg("v"))
+      .def_property_readonly("nq", [](const State &s) { return s.model.nq; })
+      .def_property_readonly("nv", [](const State &s) { return s.model.nv; })
+      .def_readonly("M", &State::M, ref)
+      .def_readonly("h", &State::h, ref)
+      .def_readonly("J_com", &State::J_com, ref)
+      .def_readonly("A_g", &State::A_g, ref)
+      .def_readonly("com", &State::com, ref)
+      .def_readonly("com_velocity", &State::com_velocity, ref)
+      .def_readonly("com_drift", &State::com_drift, ref)
+      .def_readonly("momentum", &State::momentum, ref)
+      .def_readonly("momentum_drift", &State::momentum_drift, ref)
+      .def_readonly("base_rotation", &State::base_rotation, ref)
+      .def_readonly("base_position", &State::base_position, ref)
+      .def("foot_J", [](State &s, int i) -> RowMat & { return s.foot_J.at(i); }, ref)
+      .def("foot_Jc", [](State &s, int i) -> RowMat & { return s.foot_Jc.at(i); }, ref)
+      .def("foot_position", [](State &s, int i) -> Vec3 & { return s.foot_position.at(i); }, ref)
+      .def("foot_drift", [](State &s, int i) -> Vec3 & { return s.foot_drift.at(i); }, ref)
+      .def("foot_contact_drift", [](State &s, int i) -> Vec3 & { return s.foot_contact_drift.at(i); }, ref)
+      .def("thruster_J", [](State &s, int j) -> RowMat & { return s.thruster_J.at(j); }, ref)
+      .def("thruster_R", [](State &s, int j) -> RowMat & { return s.thruster_R.at(j); }, ref)
+      .def("thruster_position", [](State &s, int j) -> Vec3 & { return s.thruster_position.at(j); }, ref);
+
+  py::class_<Config>(m, "Config")
+      .def(py::init<>())
+#define FIELD(name) .def_readwrite(#name, &Config::name)
+      FIELD(act_v) FIELD(act_q) FIELD(spring_v) FIELD(spring_q) FIELD(dyn_order) FIELD(tau_max) FIELD(q_lower)
+      FIELD(q_upper) FIELD(v_max) FIELD(chord_cos) FIELD(damping) FIELD(k_s) FIELD(c_s) FIELD(f0) FIELD(t_max)
+      FIELD(gimbal) FIELD(beta) FIELD(mu_eff) FIELD(mass) FIELD(dt) FIELD(min_normal_force) FIELD(max_normal_force)
+      FIELD(joint_limit_horizon) FIELD(min_collective_thrust) FIELD(use_thrusters) FIELD(com_kp)
+      FIELD(com_kd) FIELD(torso_kp) FIELD(torso_kd) FIELD(swing_kp) FIELD(swing_kd) FIELD(posture_kp) FIELD(posture_kd)
+      FIELD(angular_momentum_kd) FIELD(contact_kv) FIELD(spring_kd) FIELD(w_contact) FIELD(w_com) FIELD(w_torso)
+      FIELD(w_swing) FIELD(w_posture) FIELD(w_angular_momentum) FIELD(w_thrust_effort) FIELD(w_thrust_smoothness)
+      FIELD(w_thrust_net_horizontal) FIELD(w_thrust_tracking) FIELD(w_spring_damping) FIELD(row_spring)
+      FIELD(row_share) FIELD(stop_tolerance)
+#undef FIELD
+      .def("set_rows", [](Config &c, std::array<int, 2> friction, std::array<int, 2> thrust) {
+        c.row_friction[0] = friction[0]; c.row_friction[1] = friction[1];
+        c.row_thrust[0] = thrust[0]; c.row_thrust[1] = thrust[1];
+      });
+
+  py::class_<Builder>(m, "Builder")
+      .def(py::init<const Config &>())
+      .def("bind", &Builder::bind)
+      .def("build", &Builder::build, py::arg("state"))
+      .def("solve", &Builder::solve, py::arg("x"), py::arg("solution"), py::arg("max_thrust"), py::arg("gimbal_range"));
+}
