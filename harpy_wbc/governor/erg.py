@@ -109,22 +109,25 @@ class ComGovernor:
 
     def safety_margin(self, state: RobotState) -> float:
         """The dynamic safety margin Delta for the present state and applied reference."""
-        e = state.com - self.v
-        de = state.com_velocity
         P = self.P
-        energy = P[0, 0] * e * e + 2.0 * P[0, 1] * e * de + P[1, 1] * de * de  # per axis x~' P x~
+        p00, p01, p11 = float(P[0, 0]), float(P[0, 1]), float(P[1, 1])
+        energy = []
+        for c, v, de in zip(state.com.tolist(), self.v.tolist(), state.com_velocity.tolist()):
+            e = c - v
+            energy.append(p00 * e * e + 2.0 * p01 * e * de + p11 * de * de)  # per axis x~' P x~
         return self.kappa * min(self.gamma_horizontal - max(energy[0], energy[1]),
                                 min(self.gamma_down, self.gamma_up) - energy[2])
 
     def __call__(self, t: float, state: RobotState, refs: References) -> References:
         if self.v is None:
             self.v = state.com.copy()
-        r = self.admissible(np.asarray(refs.com, dtype=float), state, refs)
+        r = self.admissible(np.asarray(refs.com, dtype=float), state, refs).tolist()
         delta = self.safety_margin(state)
         self.margin = delta
-        diff = r - self.v
-        rho = diff / max(float(np.linalg.norm(diff)), self.eta)
-        self.v = self.v + self.dt * max(delta, 0.0) * rho
+        v = self.v.tolist()
+        diff = [a - b for a, b in zip(r, v)]
+        step = self.dt * max(delta, 0.0) / max(math.sqrt(sum(d * d for d in diff)), self.eta)
+        self.v = np.array([b + step * d for b, d in zip(v, diff)])
         refs.com = self.v.copy()
         refs.com_velocity = np.zeros(3)
         refs.com_acceleration = np.zeros(3)

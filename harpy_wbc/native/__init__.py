@@ -39,10 +39,17 @@ def _sources() -> list[Path]:
     return sorted((DAQP / "src").glob("*.c"))
 
 
+def _arch() -> str:
+    """The target CPU flag: the library is compiled on the machine that runs it (at set-up), so by default it
+    uses all of that machine's instructions; ``HARPY_WBC_NATIVE_ARCH`` overrides (e.g. ``-march=x86-64-v2``)."""
+    return os.environ.get("HARPY_WBC_NATIVE_ARCH", "-march=native")
+
+
 def library_path() -> Path:
     digest = hashlib.sha256()
     for path in [SOURCE, *_sources(), *sorted((DAQP / "include").glob("*.h"))]:
         digest.update(path.read_bytes())
+    digest.update(_arch().encode())
     digest = digest.hexdigest()[:12]
     suffix = sysconfig.get_config_var("EXT_SUFFIX") or ".so"
     return BUILD_DIR / f"{MODULE}-{digest}{suffix}"
@@ -69,9 +76,10 @@ def compile_commands(output: Path, objects: Path) -> list[list[str]]:
         raise NativeBuildError(f"Eigen headers missing in {include / 'eigen3'} (the cmeel-eigen package provides them)")
     cc, cxx = os.environ.get("CC", "cc"), os.environ.get("CXX", "c++")
     daqp_include = f"-I{DAQP / 'include'}"
-    compile_c = [[cc, "-O3", "-DNDEBUG", "-fPIC", "-fvisibility=hidden", daqp_include, "-c", str(src), "-o",
+    arch = _arch()
+    compile_c = [[cc, "-O3", arch, "-DNDEBUG", "-fPIC", "-fvisibility=hidden", daqp_include, "-c", str(src), "-o",
                   str(objects / (src.stem + ".o"))] for src in _sources()]
-    return compile_c + [[cxx, "-O3", "-DNDEBUG", "-std=c++17", "-shared", "-fPIC", "-fvisibility=hidden",
+    return compile_c + [[cxx, "-O3", arch, "-DNDEBUG", "-std=c++17", "-shared", "-fPIC", "-fvisibility=hidden",
             "-DBOOST_MPL_LIMIT_LIST_SIZE=30", "-DBOOST_MPL_LIMIT_VECTOR_SIZE=30", "-DPINOCCHIO_WITH_URDFDOM",
             f"-I{include}", f"-I{include / 'eigen3'}", f"-I{pybind11.get_include()}",
             f"-I{sysconfig.get_paths()['include']}", daqp_include, str(SOURCE),

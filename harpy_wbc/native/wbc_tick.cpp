@@ -100,13 +100,13 @@ struct State {
     if (q_in.size() != model.nq || v_in.size() != model.nv) throw std::invalid_argument("q or v has the wrong size");
     q = q_in;
     v = v_in;
+    // one kinematics pass (zero acceleration: drifts are the velocity-product terms), read by everything up to
+    // the frames; the CoM and the centroidal momentum's rate reuse it (Python calls their (q, v, a) forms, which
+    // redo the same pass). crba and nle come last: they leave the kinematics as they were, but nothing after
+    // them relies on that.
     pin::forwardKinematics(model, data, q, v, zero);
     pin::updateFramePlacements(model, data);
     pin::computeJointJacobians(model, data);
-    pin::crba(model, data, q, pin::Convention::WORLD);
-    M = data.M;
-    M.triangularView<Eigen::StrictlyLower>() = M.transpose().triangularView<Eigen::StrictlyLower>();
-    h = pin::nonLinearEffects(model, data, q, v);
     for (int i = 0; i < 2; ++i) {
       J6.setZero();
       pin::getFrameJacobian(model, data, foot_ids[i], pin::LOCAL_WORLD_ALIGNED, J6);
@@ -127,14 +127,18 @@ struct State {
     }
     base_rotation = data.oMf[base_id].rotation();
     base_position = data.oMf[base_id].translation();
-    com = pin::centerOfMass(model, data, q, v, zero);
+    com = pin::centerOfMass(model, data, pin::ACCELERATION, true);
     com_velocity = data.vcom[0];
     com_drift = data.acom[0];
     J_com = pin::jacobianCenterOfMass(model, data, false);
-    A_g = pin::computeCentroidalMap(model, data, q);
-    pin::computeCentroidalMomentumTimeVariation(model, data, q, v, zero);
+    pin::computeCentroidalMomentumTimeVariation(model, data);
     momentum = data.hg.toVector();
     momentum_drift = data.dhg.toVector();
+    A_g = pin::computeCentroidalMap(model, data, q);
+    pin::crba(model, data, q, pin::Convention::WORLD);
+    M = data.M;
+    M.triangularView<Eigen::StrictlyLower>() = M.transpose().triangularView<Eigen::StrictlyLower>();
+    h = pin::nonLinearEffects(model, data, q, v);
   }
 };
 

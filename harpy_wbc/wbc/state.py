@@ -107,10 +107,11 @@ class RobotState:
     def _bind_native_views(self) -> None:
         n = self.native
         self.M, self.h, self.J_com, self.A_g = n.M, n.h, n.J_com, n.A_g
-        self._feet = [{"J": n.foot_J(i), "drift": n.foot_drift(i), "Jc": n.foot_Jc(i),
-                       "contact_drift": n.foot_contact_drift(i)} for i in range(2)]
-        self._fans = [{"J": n.thruster_J(j), "R": n.thruster_R(j)} for j in range(2)]
-        self._positions = [n.foot_position(0), n.foot_position(1), n.thruster_position(0), n.thruster_position(1)]
+        self.foot = {FOOT_FRAMES[i]: {"J": n.foot_J(i), "drift": n.foot_drift(i), "Jc": n.foot_Jc(i),
+                                      "contact_drift": n.foot_contact_drift(i)} for i in range(2)}
+        self.thruster = {THRUSTER_FRAMES[j]: {"J": n.thruster_J(j), "R": n.thruster_R(j)} for j in range(2)}
+        self._positions = [(self.foot[FOOT_FRAMES[i]], n.foot_position(i)) for i in range(2)] + [
+            (self.thruster[THRUSTER_FRAMES[j]], n.thruster_position(j)) for j in range(2)]
         self._com, self._com_velocity, self._com_drift = n.com, n.com_velocity, n.com_drift
         self._base_rotation, self._base_position = n.base_rotation, n.base_position
         self.momentum, self.momentum_drift = n.momentum, n.momentum_drift
@@ -118,9 +119,8 @@ class RobotState:
     def _update_native(self, q: np.ndarray, v: np.ndarray) -> "RobotState":
         self.native.update(np.asarray(q, dtype=float), np.asarray(v, dtype=float))
         self.q, self.v = q, v
-        pos = self._positions
-        self.foot = {FOOT_FRAMES[i]: dict(self._feet[i], position=pos[i].copy()) for i in range(2)}
-        self.thruster = {THRUSTER_FRAMES[j]: dict(self._fans[j], position=pos[2 + j].copy()) for j in range(2)}
+        for entry, position in self._positions:
+            entry["position"] = position.copy()
         self.base_rotation = self._base_rotation.copy()
         self.base_position = self._base_position.copy()
         self.com = self._com.copy()
