@@ -41,22 +41,23 @@ class FanMonitor:
         self.beta, self.tolerance, self.ticks = beta, tolerance, ticks
         self.failed = [False, False]
         self.failure_time: list[float | None] = [None, None]
-        self._model: np.ndarray | None = None
+        self._model: list | None = None  # per fan, the thrust the lag model predicts (N)
         self._count = [0, 0]
 
     def update(self, t: float, measured: np.ndarray, command: np.ndarray) -> None:
         """Compare the measurement with the model; advance the model with the command just sent."""
-        measured = np.asarray(measured, dtype=float)
+        measured = [float(x) for x in measured]
         if self._model is None:
-            self._model = measured.copy()
+            self._model = list(measured)
+        model, beta = self._model, self.beta
         for j in range(2):
-            short = self._model[j] - measured[j] > max(self.tolerance, 0.3 * self._model[j])
+            short = model[j] - measured[j] > max(self.tolerance, 0.3 * model[j])
             self._count[j] = self._count[j] + 1 if short else 0
             if self._count[j] >= self.ticks and not self.failed[j]:
                 self.failed[j], self.failure_time[j] = True, t
             if not short and not self.failed[j]:
-                self._model[j] = measured[j]  # healthy: follow the measurement
-        self._model = self.beta * self._model + (1.0 - self.beta) * np.asarray(command, dtype=float)
+                model[j] = measured[j]  # healthy: follow the measurement
+            model[j] = beta * model[j] + (1.0 - beta) * float(command[j])
 
 
 @dataclass
@@ -142,8 +143,9 @@ class WbcController:
                 solution = retry
         self.last_solution = solution
         if solution.ok:
-            command = Command(joint_torque=np.clip(solution.torque, -self.tau_max, self.tau_max),
-                              thrust=np.clip(solution.thrust_command, 0.0, self.max_thrust),
+            # (the solution is within its limits already: the clip is the last guard before the actuators)
+            command = Command(joint_torque=np.minimum(np.maximum(solution.torque, -self.tau_max), self.tau_max),
+                              thrust=np.minimum(np.maximum(solution.thrust_command, 0.0), self.max_thrust),
                               gimbal=solution.gimbal.copy())
             self._last_command = command
         else:
