@@ -272,6 +272,38 @@ def test_thrust_share_cap_holds_and_respects_the_lag(robot):
         assert sol.thrust[:, 1].sum() <= max(cap, floor) * 1.001 + 1e-6
 
 
+@pytest.mark.parametrize("native", [False, True])
+def test_the_thrust_share_cap_never_cuts_below_what_the_lag_leaves(robot, native):
+    """The cap on the fans' collective t_z is raised to the smallest collective the lag rows allow, found here
+    independently by a linear program over the thrust rows alone. The landing of the 0.5 m jump had the fans
+    at 17 N each with the gimbals near 0: the old floor assumed a tilt the magnitude bound forbids, and 63
+    ticks were infeasible."""
+    from scipy.optimize import linprog
+
+    from harpy_wbc import native as native_tick
+
+    if native and native_tick.load(build_if_missing=True) is None:
+        pytest.skip("the C++ tick is disabled (HARPY_WBC_NATIVE=0)")
+    state = RobotState(robot, native=native).update(robot.q_neutral, np.zeros(robot.model.nv))
+    builder = WbcBuilder(robot, WbcConfig(max_thrust_fraction=0.3), native=native)
+    cases = [((16.95, 0.0), (17.27, 0.0246))] + [
+        tuple((float(RNG.uniform(0.0, 50.0)), float(RNG.uniform(-0.5, 0.5))) for _ in range(2)) for _ in range(12)]
+    for (m_l, g_l), (m_r, g_r) in cases:
+        prev = np.array([[m_l * math.sin(g_l), m_l * math.cos(g_l)], [m_r * math.sin(g_r), m_r * math.cos(g_r)]])
+        refs = References(com=state.com.copy(), posture=robot.q_neutral, thrust_prev=prev)
+        p = builder.build(state, refs)
+        rows = [r for side in ("left", "right") for r in range(*p.in_rows[f"thrust_{side}"].indices(p.C.shape[0]))]
+        A, lo, hi = p.C[rows][:, 20:24], p.l[rows], p.u[rows]
+        finite_hi, finite_lo = hi < 1e19, lo > -1e19
+        lp = linprog([0, 1, 0, 1], A_ub=np.vstack([A[finite_hi], -A[finite_lo]]),
+                     b_ub=np.concatenate([hi[finite_hi], -lo[finite_lo]]),
+                     bounds=[(None, None), (0, None), (None, None), (0, None)])
+        assert lp.status == 0
+        cap = p.u[p.in_rows["thrust_share"]][0]
+        assert cap >= lp.fun * (1 - 1e-9), (m_l, g_l, m_r, g_r)
+        assert WbcSolver().solve(p).ok
+
+
 def test_a_foot_in_the_air_stays_on_its_spring_stop(robot):
     """The stop force may hold the swing foot's spring on its preload stop, never push it off it."""
     state = RobotState(robot).update(robot.q_neutral, np.zeros(robot.model.nv))
