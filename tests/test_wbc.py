@@ -274,10 +274,11 @@ def test_thrust_share_cap_holds_and_respects_the_lag(robot):
 
 @pytest.mark.parametrize("native", [False, True])
 def test_the_thrust_share_cap_never_cuts_below_what_the_lag_leaves(robot, native):
-    """The cap on the fans' collective t_z is raised to the smallest collective the lag rows allow, found here
-    independently by a linear program over the thrust rows alone. The landing of the 0.5 m jump had the fans
-    at 17 N each with the gimbals near 0: the old floor assumed a tilt the magnitude bound forbids, and 63
-    ticks were infeasible."""
+    """The cap on the fans' collective t_z is never below the smallest collective the lag rows allow (found here
+    independently by a linear program over the thrust rows alone), and never forces the gimbals to tilt: it
+    admits the spin-down along the previous directions. The landing of the 0.5 m jump had the fans at 17 N
+    each with the gimbals near 0: the old floor assumed a tilt the magnitude bound forbids, and 63 ticks were
+    infeasible."""
     from scipy.optimize import linprog
 
     from harpy_wbc import native as native_tick
@@ -301,6 +302,7 @@ def test_the_thrust_share_cap_never_cuts_below_what_the_lag_leaves(robot, native
         assert lp.status == 0
         cap = p.u[p.in_rows["thrust_share"]][0]
         assert cap >= lp.fun * (1 - 1e-9), (m_l, g_l, m_r, g_r)
+        assert cap >= builder.beta * prev[:, 1].sum()  # the untilted spin-down fits under it
         assert WbcSolver().solve(p).ok
 
 

@@ -354,23 +354,14 @@ struct Builder {
     }
 
     // ---- the fans' share of the weight (never below what the spin-down lag leaves)
-    const double tan_g = std::tan(c.gimbal);
-    double floor = 0.0;  // the smallest collective t_z the lag rows allow (see the Python builder)
-    const double chord_min = c.chord_cos.minCoeff();
-    for (int j = 0; j < 2; ++j) {
-      if (mags[j] > 1e-6) {
-        const double sin_th = std::abs(prev[j][0]) / mags[j], cos_th = prev[j][1] / mags[j];
-        const double c_low = beta * mags[j];
-        const double radius = (c_low + (1.0 - beta) * c.t_max) * chord_min;
-        const double s_cone = c_low * (tan_g * cos_th - sin_th) / std::max(cos_th + tan_g * sin_th, 1e-6);
-        const double s_disk = std::sqrt(std::max(radius * radius - c_low * c_low, 0.0));
-        floor += c_low * cos_th - std::max(std::min(s_cone, s_disk), 0.0) * sin_th;
-      }
-    }
+    double floor = 0.0;  // the collective t_z of the spin-down along the previous directions (see the Python builder)
+    for (int j = 0; j < 2; ++j)
+      if (mags[j] > 1e-6) floor += beta * prev[j][1];
     const double fraction = r[R_FRACTION];
     const double cap = std::max(fraction * c.mass * 9.81, floor * 1.0001 + 1e-9);
     gup[c.row_share] = any_active ? cap : BIG;
     if (c.min_collective_thrust > 0) {
+      const double chord_min = c.chord_cos.minCoeff();
       double reach = 0.0;
       for (int j = 0; j < 2; ++j)
         if (r[R_FAN_ENABLED + j] > 0.5) reach += (beta * mags[j] + (1.0 - beta) * c.t_max) * chord_min;

@@ -527,21 +527,15 @@ class WbcBuilder:
             ub[L.stop(k)] = BIG if on_stop else 0.0
 
         share = rows["thrust_share"].start
-        # the fans cannot spin down faster than their lag: never ask for less than they can reach. The smallest
-        # vertical part the rows allow: on the lower-bound line u . t = c (c = beta |T_prev|, u at angle th from the
-        # fan axis), t = c u + s u_perp, t_z = c cos th - s |sin th|, tilted as far as both the gimbal cone allows,
-        # s <= c (tan g cos th - |sin th|) / (cos th + tan g |sin th|), and the magnitude, c^2 + s^2 <= R^2 with R the
-        # reachable polygon's inscribed radius (without the magnitude this is c / (|sin th| tan g + cos th))
-        tan_g = math.tan(self.gimbal)
+        # the fans cannot spin down faster than their lag: the cap never asks for less than the spin-down along
+        # the previous direction leaves, t = beta |T_prev| u, whose vertical part is beta |T_prev| cos th. (Tilting
+        # could lower t_z further, but a cap at that minimum would force the gimbals to their stops: at the jump's
+        # landing, 25 N of horizontal thrust thrown backward.) The point is inside the cone and the magnitude
+        # rows, so the rows stay feasible together.
         floor = 0.0
         for j in range(2):
             if mags[j] > 1e-6:
-                sin_th, cos_th = abs(prev[j, 0]) / mags[j], prev[j, 1] / mags[j]
-                c_low = beta * mags[j]
-                radius = (c_low + (1.0 - beta) * self.t_max) * self._chord_min
-                s_cone = c_low * (tan_g * cos_th - sin_th) / max(cos_th + tan_g * sin_th, 1e-6)
-                s_disk = math.sqrt(max(radius * radius - c_low * c_low, 0.0))
-                floor += c_low * cos_th - max(min(s_cone, s_disk), 0.0) * sin_th
+                floor += beta * prev[j, 1]
         fraction = cfg.max_thrust_fraction if refs.max_thrust_fraction is None else refs.max_thrust_fraction
         cap = max(fraction * self.mass * 9.81, floor * 1.0001 + 1e-9)
         gup[share] = cap if active else BIG
