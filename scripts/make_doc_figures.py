@@ -21,11 +21,38 @@ RUNS = {  # name: (scenario, overrides, duration or None for the scenario's own)
     "stand": ("stand", {"push_ns": 2.0}, None),
     "walk": ("walk", {"speed": 0.5}, 8.0),
     "slope": ("slope", {"slope_deg": 15.0}, None),
-    "jump": ("jump", {"obstacle_height_m": 0.5}, None),
+    "jump": ("jump", {"obstacle_height_m": 1.0}, None),
     "push": ("push", {"impulse_ns": 3.0}, None),
     "lunar": ("lunar", {"gravity_fraction": 0.17}, 6.0),
     "thruster-failure": ("thruster-failure", {"fail": "left"}, 6.0),
 }
+
+
+def jump_snapshots(result, directory: Path) -> None:
+    """The jump's apex and the pose 1 s after its landing, with the box (docs/figures/jump/{apex,landed}.png)."""
+    import meshcat.transformations as mt
+    import numpy as np
+
+    from harpy_wbc.viz.browser import chromium_path, screenshot
+    from harpy_wbc.viz.replay import ReplayScene
+
+    if chromium_path() is None:
+        print("jump snapshots skipped: no chromium")
+        return
+    log, plant = result.log, result.setup.plant
+    landing = result.metrics["landing_time_s"]
+    picks = {"apex": int(np.argmax(log.q[:, 2]))}
+    if landing is not None:
+        picks["landed"] = int(np.searchsorted(log.t, landing + 1.0))
+    for name, k in picks.items():
+        scene = ReplayScene(plant.robot, plant.config.terrain)
+        scene.show(log.q[k], log.thrust[k], log.foot_force[k])
+        scene.vis.set_transform(mt.translation_matrix([-float(log.q[k, 0]), -float(log.q[k, 1]), 0.55 - float(log.q[k, 2])]))
+        scene.look_from([1.6, -1.8, 0.9])
+        page = directory / f"{name}.html"
+        page.write_text(scene.vis.static_html())
+        screenshot(page, directory / f"{name}.png", width=800, height=500)
+        page.unlink()
 
 
 def main(names) -> int:
@@ -37,6 +64,8 @@ def main(names) -> int:
             write_replay(result, DOCS / "replays" / f"{name}.html")
         metrics = {k: v for k, v in result.metrics.items() if k not in ("wall_time_s", "realtime_factor", "controller_tick_us")}
         (DOCS / "figures" / name / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
+        if name == "jump":
+            jump_snapshots(result, DOCS / "figures" / name)
         print(f"{name}: success {result.metrics['success']}")
     return 0
 
