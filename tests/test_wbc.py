@@ -306,6 +306,18 @@ def test_the_thrust_share_cap_never_cuts_below_what_the_lag_leaves(robot, native
         assert WbcSolver().solve(p).ok
 
 
+@pytest.mark.parametrize("native", [False, True])
+def test_a_fan_out_of_use_is_held_at_zero_whatever_it_still_makes(robot, native):
+    """A fan found failed (or weak) may still spin: the QP holds it at zero and stays feasible."""
+    state = RobotState(robot, native=native if native is False else None).update(robot.q_neutral, np.zeros(robot.model.nv))
+    builder = WbcBuilder(robot, WbcConfig(max_thrust_fraction=0.3), native=native if native is False else None)
+    builder.fan_enabled[0] = False
+    refs = References(com=state.com.copy(), posture=robot.q_neutral, thrust_prev=np.array([[0.0, 12.0], [0.0, 6.0]]))
+    sol = WbcSolver().solve(builder.build(state, refs))
+    assert sol.ok, sol.diagnosis
+    assert np.allclose(sol.thrust[0], 0.0) and sol.thrust[1, 1] >= builder.beta * 6.0 - 1e-6
+
+
 def test_a_foot_in_the_air_stays_on_its_spring_stop(robot):
     """The stop force may hold the swing foot's spring on its preload stop, never push it off it."""
     state = RobotState(robot).update(robot.q_neutral, np.zeros(robot.model.nv))

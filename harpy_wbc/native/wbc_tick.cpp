@@ -338,7 +338,7 @@ struct Builder {
         G(tr + 2 + n_ch, ts) = 0.0;
         G(tr + 2 + n_ch, ts + 1) = 1.0;
       }
-      glo[tr + 2 + n_ch] = c.use_thrusters ? beta * mags[j] : -BIG;
+      glo[tr + 2 + n_ch] = (c.use_thrusters && r[R_FAN_ENABLED + j] > 0.5) ? beta * mags[j] : -BIG;
       lb[ts + 1] = 0.0;
       if (c.gimbal == 0.0) lb[ts] = ub[ts] = 0.0;
       if (!c.use_thrusters || r[R_FAN_ENABLED + j] < 0.5) lb[ts] = ub[ts] = lb[ts + 1] = ub[ts + 1] = 0.0;
@@ -356,7 +356,7 @@ struct Builder {
     // ---- the fans' share of the weight (never below what the spin-down lag leaves)
     double floor = 0.0;  // the collective t_z of the spin-down along the previous directions (see the Python builder)
     for (int j = 0; j < 2; ++j)
-      if (mags[j] > 1e-6) floor += beta * prev[j][1];
+      if (mags[j] > 1e-6 && r[R_FAN_ENABLED + j] > 0.5) floor += beta * prev[j][1];
     const double fraction = r[R_FRACTION];
     const double cap = std::max(fraction * c.mass * 9.81, floor * 1.0001 + 1e-9);
     gup[c.row_share] = any_active ? cap : BIG;

@@ -508,7 +508,8 @@ class WbcBuilder:
             ts = L.thrust(j)
             gup[tr + 2:tr + 2 + n_ch] = (beta * mags[j] + (1.0 - beta) * self.t_max) * self._chord_cos
             G[tr + 2 + n_ch, ts] = prev[j] / mags[j] if mags[j] > 1e-6 else _UP
-            glo[tr + 2 + n_ch] = beta * mags[j] if cfg.use_thrusters else -BIG
+            # (a fan out of use is held at zero by its bounds: its lag, whatever it still makes, is not the QP's)
+            glo[tr + 2 + n_ch] = beta * mags[j] if cfg.use_thrusters and self.fan_enabled[j] else -BIG
             lb[ts.start + 1] = 0.0  # t_z >= 0: fans push one way
             if self.gimbal == 0.0:
                 lb[ts.start] = ub[ts.start] = 0.0
@@ -534,7 +535,7 @@ class WbcBuilder:
         # rows, so the rows stay feasible together.
         floor = 0.0
         for j in range(2):
-            if mags[j] > 1e-6:
+            if mags[j] > 1e-6 and self.fan_enabled[j]:
                 floor += beta * prev[j, 1]
         fraction = cfg.max_thrust_fraction if refs.max_thrust_fraction is None else refs.max_thrust_fraction
         cap = max(fraction * self.mass * 9.81, floor * 1.0001 + 1e-9)
