@@ -163,7 +163,7 @@ struct Config {
   double stop_tolerance = 1e-3;
 };
 
-// The per-tick references, packed by the Python wrapper (harpy_wbc/native/__init__.py, REFS_LAYOUT)
+// The per-tick references, packed from the References object by Builder::build_refs into the refs buffer
 enum RefSlot {
   R_COM = 0, R_COM_VEL = 3, R_COM_ACC = 6, R_BASE_ROT = 9, R_BASE_W = 18, R_ALPHA = 21, R_CONTACT_ROT = 23,
   R_HAS_CONTACT_ROT = 41, R_THRUST_PREV = 43, R_THRUST_REF = 47, R_HAS_THRUST_REF = 51, R_FRACTION = 52,
@@ -244,6 +244,63 @@ struct Builder {
     sol[10] = violation;
     sol[11] = res.iter;
     return res.exitflag;
+  }
+
+  // References (harpy_wbc.wbc.problem.References) read straight from the Python object into the refs buffer
+  static void read(py::handle h, double *out, py::ssize_t n, const char *name) {
+    auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(h);
+    if (!a || a.size() != n) throw std::invalid_argument(std::string("References.") + name + " has the wrong size");
+    std::copy(a.data(), a.data() + n, out);
+  }
+
+  int build_refs(const State &s, py::handle refs, double default_fraction, bool fan_left, bool fan_right) {
+    double *r = ptr(refs_);
+    static const char *sides[2] = {"left", "right"};
+    read(refs.attr("com"), r + R_COM, 3, "com");
+    read(refs.attr("com_velocity"), r + R_COM_VEL, 3, "com_velocity");
+    read(refs.attr("com_acceleration"), r + R_COM_ACC, 3, "com_acceleration");
+    read(refs.attr("base_rotation"), r + R_BASE_ROT, 9, "base_rotation");
+    read(refs.attr("base_angular_velocity"), r + R_BASE_W, 3, "base_angular_velocity");
+    const py::dict contact = refs.attr("contact");
+    const py::object rotations = refs.attr("contact_rotation");
+    const py::dict swing = refs.attr("swing");
+    for (int i = 0; i < 2; ++i) {
+      const py::str side(sides[i]);
+      r[R_ALPHA + i] = contact.contains(side) ? py::cast<double>(contact[side]) : 0.0;
+      r[R_HAS_CONTACT_ROT + i] = 0.0;
+      if (!rotations.is_none()) {
+        const py::dict rot = rotations;
+        if (rot.contains(side)) {
+          read(rot[side], r + R_CONTACT_ROT + 9 * i, 9, "contact_rotation");
+          r[R_HAS_CONTACT_ROT + i] = 1.0;
+        }
+      }
+      r[R_HAS_SWING + i] = 0.0;
+      if (swing.contains(side)) {
+        const py::sequence pva = swing[side];
+        for (int k = 0; k < 3; ++k) read(pva[k], r + R_SWING + 9 * i + 3 * k, 3, "swing");
+        r[R_HAS_SWING + i] = 1.0;
+      }
+    }
+    read(refs.attr("thrust_prev"), r + R_THRUST_PREV, 4, "thrust_prev");
+    const py::object thrust_ref = refs.attr("thrust_ref");
+    r[R_HAS_THRUST_REF] = thrust_ref.is_none() ? 0.0 : 1.0;
+    if (!thrust_ref.is_none()) read(thrust_ref, r + R_THRUST_REF, 4, "thrust_ref");
+    const py::object fraction = refs.attr("max_thrust_fraction");
+    r[R_FRACTION] = fraction.is_none() ? default_fraction : py::cast<double>(fraction);
+    const py::object effort = refs.attr("thrust_effort");
+    r[R_HAS_EFFORT] = effort.is_none() ? 0.0 : 1.0;
+    if (!effort.is_none()) r[R_EFFORT] = py::cast<double>(effort);
+    const py::object posture = refs.attr("posture");
+    r[R_HAS_POSTURE] = posture.is_none() ? 0.0 : 1.0;
+    if (!posture.is_none()) {
+      auto q = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(posture);
+      if (!q || q.size() != s.model.nq) throw std::invalid_argument("References.posture has the wrong size");
+      for (int a = 0; a < 6; ++a) r[R_POSTURE + a] = q.data()[c.act_q[a]];
+    }
+    r[R_FAN_ENABLED] = fan_left ? 1.0 : 0.0;
+    r[R_FAN_ENABLED + 1] = fan_right ? 1.0 : 0.0;
+    return build(s);
   }
 
   // returns the number of task rows written into K, k; out = [t0 (6), |T_prev| (2), spare]
@@ -528,5 +585,7 @@ PYBIND11_MODULE(_wbc_tick, m) {
       .def(py::init<const Config &>())
       .def("bind", &Builder::bind)
       .def("build", &Builder::build, py::arg("state"))
+      .def("build_refs", &Builder::build_refs, py::arg("state"), py::arg("refs"), py::arg("default_fraction"),
+           py::arg("fan_left"), py::arg("fan_right"))
       .def("solve", &Builder::solve, py::arg("x"), py::arg("solution"), py::arg("max_thrust"), py::arg("gimbal_range"));
 }

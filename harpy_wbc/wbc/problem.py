@@ -359,53 +359,15 @@ class WbcBuilder:
         return layout
 
     def _build_native(self, s: RobotState, refs: References) -> WbcProblem:
-        """:meth:`build` by the C++ twin: the references packed into one array, the rows written in C++."""
+        """:meth:`build` by the C++ twin: it reads the references and writes the rows into this builder's buffers."""
         if self._native_builder is None:
             self._setup_native(s)
-        r, cfg, w = self._native_refs, self.config, self.config.weights
-        r[0:3] = refs.com
-        r[3:6] = refs.com_velocity
-        r[6:9] = refs.com_acceleration
-        r[9:18] = np.ravel(refs.base_rotation)
-        r[18:21] = refs.base_angular_velocity
-        contact = refs.contact
-        alpha_l, alpha_r = contact.get("left", 0.0), contact.get("right", 0.0)
-        r[21], r[22] = alpha_l, alpha_r
-        rotations = refs.contact_rotation
-        for i, side in enumerate(SIDES):
-            R = None if rotations is None else rotations.get(side, _EYE)
-            if R is None or R is _EYE:
-                r[41 + i] = 0.0
-            else:
-                r[23 + 9 * i:32 + 9 * i] = np.ravel(R)
-                r[41 + i] = 1.0
-        r[43:47] = np.ravel(refs.thrust_prev)
+        cfg, w = self.config, self.config.weights
+        contact, swing = refs.contact, refs.swing
+        n_rows = self._native_builder.build_refs(s.native, refs, cfg.max_thrust_fraction, self.fan_enabled[0],
+                                                 self.fan_enabled[1])
+        active = tuple(i for i, side in enumerate(SIDES) if contact.get(side, 0.0) > 0.0)
         tracking = refs.thrust_ref is not None and w.get("thrust_tracking", 0.0) > 0
-        if refs.thrust_ref is not None:
-            r[47:51] = np.ravel(refs.thrust_ref)
-        r[51] = 1.0 if refs.thrust_ref is not None else 0.0
-        r[52] = cfg.max_thrust_fraction if refs.max_thrust_fraction is None else refs.max_thrust_fraction
-        if refs.thrust_effort is None:
-            r[54] = 0.0
-        else:
-            r[53], r[54] = refs.thrust_effort, 1.0
-        swing = refs.swing
-        for i, side in enumerate(SIDES):
-            if side in swing:
-                p_ref, v_ref, a_ref = swing[side]
-                o = 55 + 9 * i
-                r[o:o + 3], r[o + 3:o + 6], r[o + 6:o + 9] = p_ref, v_ref, a_ref
-                r[73 + i] = 1.0
-            else:
-                r[73 + i] = 0.0
-        if refs.posture is not None:
-            r[75:81] = refs.posture[self.act_q]
-            r[81] = 1.0
-        else:
-            r[81] = 0.0
-        r[82], r[83] = float(self.fan_enabled[0]), float(self.fan_enabled[1])
-        n_rows = self._native_builder.build(s.native)
-        active = tuple(i for i, a in enumerate((alpha_l, alpha_r)) if a > 0.0)
         key = (active, tuple(side for side in SIDES if side in swing), refs.posture is not None, tracking,
                w.get("thrust_net_horizontal", 0.0) > 0 and bool(active))
         tasks, expected = self._task_layout(key)
