@@ -115,7 +115,8 @@ class WbcController:
     def __call__(self, m: Measurement) -> Command:
         t0 = perf_counter()
         state = self.state.update(m.q, m.v)
-        state.thrust = np.asarray(m.thrust, dtype=float)  # what the fans make now (N), measured
+        magnitude = np.asarray(m.thrust, dtype=float)
+        state.thrust = magnitude  # what the fans make now (N), measured
         failed = self.fans.failed
         state.fan_failed = failed  # fans out of use (the reference source replans without them)
         for j in range(2):
@@ -124,10 +125,8 @@ class WbcController:
         refs = self.reference(m.t, state)
         if self.governor is not None:
             refs = self.governor(m.t, state, refs)
-        magnitude = np.asarray(m.thrust, dtype=float)
-        g = self._gimbal
-        refs.thrust_prev = np.array([[magnitude[0] * math.sin(g[0]), magnitude[0] * math.cos(g[0])],
-                                     [magnitude[1] * math.sin(g[1]), magnitude[1] * math.cos(g[1])]])
+        (t_l, t_r), (g_l, g_r) = magnitude.tolist(), self._gimbal.tolist()
+        refs.thrust_prev = np.array([[t_l * math.sin(g_l), t_l * math.cos(g_l)], [t_r * math.sin(g_r), t_r * math.cos(g_r)]])
         t2 = perf_counter()
         problem = self.builder.build(state, refs)
         t3 = perf_counter()

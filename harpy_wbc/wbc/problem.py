@@ -321,6 +321,7 @@ class WbcBuilder:
                self._native_out, self._native_refs)
         self._native_builder = b
         self._native_solve = (b, (self.G, self.glo, self.gup, self.lb, self.ub, self._H, self._g))
+        self._native_problem: WbcProblem | None = None
         self._task_layouts: dict = {}
 
     def _task_layout(self, key: tuple) -> dict:
@@ -373,12 +374,16 @@ class WbcBuilder:
         tasks, expected = self._task_layout(key)
         if n_rows != expected:
             raise RuntimeError(f"the C++ builder wrote {n_rows} task rows, the layout has {expected}")
-        G, glo, gup, n_eq, out = self.G, self.glo, self.gup, self.n_eq, self._native_out
-        return WbcProblem(H=self._H, g=self._g, A=G[:n_eq], b=glo[:n_eq], C=G[n_eq:], l=glo[n_eq:], u=gup[n_eq:],
-                          lb=self.lb, ub=self.ub, eq_rows=self.eq_rows, in_rows=self.in_rows, tasks=tasks,
-                          task_rows=(self.K[:n_rows], self.k[:n_rows]), torque_map=(G[8:14], out[0:6].copy()),
-                          layout=self.layout, thrust_lag=(self.beta, out[6:8].copy()), G=G, glo=glo, gup=gup,
-                          native=self._native_solve)
+        problem = self._native_problem
+        if problem is None:  # one record, refilled each tick (its arrays are the buffers, valid until the next build)
+            G, glo, gup, n_eq, out = self.G, self.glo, self.gup, self.n_eq, self._native_out
+            problem = self._native_problem = WbcProblem(
+                H=self._H, g=self._g, A=G[:n_eq], b=glo[:n_eq], C=G[n_eq:], l=glo[n_eq:], u=gup[n_eq:], lb=self.lb,
+                ub=self.ub, eq_rows=self.eq_rows, in_rows=self.in_rows, tasks=tasks, task_rows=(), torque_map=(G[8:14], out[0:6]),
+                layout=self.layout, thrust_lag=(self.beta, out[6:8]), G=G, glo=glo, gup=gup, native=self._native_solve)
+        problem.tasks = tasks
+        problem.task_rows = (self.K[:n_rows], self.k[:n_rows])
+        return problem
 
     def _constant_cost(self) -> None:
         """The cost terms that do not change between ticks (diagonal regularisations)."""

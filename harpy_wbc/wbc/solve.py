@@ -174,9 +174,11 @@ class WbcSolver:
         return self._qpsolvers(p, solver.split(":", 1)[1])
 
     def solve(self, p: WbcProblem) -> WbcSolution:
-        if p.native is not None and self.solver == "daqp" and all(
-                a is b for a, b in zip((p.G, p.glo, p.gup, p.lb, p.ub, p.H, p.g), p.native[1])):
-            return self._solve_native(p)
+        native = p.native
+        if native is not None and self.solver == "daqp":
+            G, glo, gup, lb, ub, H, g = native[1]  # solved in place only if the record still holds the buffers
+            if p.G is G and p.glo is glo and p.gup is gup and p.lb is lb and p.ub is ub and p.H is H and p.g is g:
+                return self._solve_native(p)
         t0 = time.perf_counter()
         x, ok, status = self._raw(p)
         solve_us = (time.perf_counter() - t0) * 1e6
