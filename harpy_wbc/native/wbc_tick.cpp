@@ -177,8 +177,10 @@ struct Builder {
   int n = 0, nv = 0, m_rows = 0, k_rows = 0;
 
   // DAQP's arrays: bounds [lb; glo], [ub; gup], the constraint states, the multipliers
-  Vec bu, bl, lam;
+  Vec bu, bl, lam, lam_prev;
   std::vector<int> sense;
+  bool warm_start = true, have_lam = false;
+  int last_iterations = 0;
   int n_eq = 8;
 
   explicit Builder(const Config &config) : c(config) {}
@@ -203,6 +205,7 @@ struct Builder {
     bu.resize(n + m_rows);
     bl.resize(n + m_rows);
     lam.resize(n + m_rows);
+    lam_prev = Vec::Zero(n + m_rows);
     sense.assign(n + m_rows, 0);
   }
 
@@ -218,15 +221,24 @@ struct Builder {
     bu.tail(m_rows) = gup;
     bl.head(n) = lb;
     bl.tail(m_rows) = glo;
-    std::fill(sense.begin(), sense.end(), 0);
-    for (int k = 0; k < n_eq; ++k) sense[n + k] = 5;  // active and immutable: an equality
     DAQPProblem qp = {n, n + m_rows, n, ptr(H_), ptr(g_), G.data(), bu.data(), bl.data(), sense.data(), nullptr, 0, 0};
     DAQPSettings settings;
     daqp_default_settings(&settings);
     DAQPResult res;
     res.x = x.data();
     res.lam = lam.data();
-    daqp_quadprog(&res, &qp, &settings);
+    // warm start: the working set starts from the last solve's active constraints (its multipliers); a warm
+    // solve that fails is repeated cold, so the answer never depends on the warm start
+    for (int attempt = (warm_start && have_lam) ? 0 : 1; attempt < 2; ++attempt) {
+      std::fill(sense.begin(), sense.end(), 0);
+      for (int k = 0; k < n_eq; ++k) sense[n + k] = 5;  // active and immutable: an equality
+      if (attempt == 0) daqp_dual_init_active(&qp, lam_prev.data());
+      daqp_quadprog(&res, &qp, &settings);
+      if (res.exitflag == 1) break;
+    }
+    have_lam = res.exitflag == 1;
+    if (have_lam) lam_prev = lam;
+    last_iterations = res.iter;
     const Vec gx = G * x;
     double violation = 0.0;
     for (int i = 0; i < m_rows; ++i) violation = std::max(violation, std::max(glo[i] - gx[i], gx[i] - gup[i]));
@@ -587,5 +599,6 @@ PYBIND11_MODULE(_wbc_tick, m) {
       .def("build", &Builder::build, py::arg("state"))
       .def("build_refs", &Builder::build_refs, py::arg("state"), py::arg("refs"), py::arg("default_fraction"),
            py::arg("fan_left"), py::arg("fan_right"))
+      .def_readwrite("warm_start", &Builder::warm_start)
       .def("solve", &Builder::solve, py::arg("x"), py::arg("solution"), py::arg("max_thrust"), py::arg("gimbal_range"));
 }
