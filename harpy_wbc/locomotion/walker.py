@@ -71,7 +71,8 @@ class WalkerConfig:
     descent_speed: float = 0.3  # m/s, a late swing keeps descending
     freeze_time: float = 0.12  # s, the foothold is fixed this long before touchdown
     mpc_period: float = 0.01  # s
-    com_height: float | None = None  # m above the ground; None: the initial one
+    com_height: float | None = None  # m above the ground; None: the initial one, less com_lowering
+    com_lowering: float = 0.0  # m: with com_height None, walk this much lower than the initial height
     max_collective_fraction: float = 0.4  # the MPC's fans carry at most this share of the weight
     w_thrust: float = 0.005  # the MPC's thrust effort weight
     w_lane: float = 10.0  # the MPC's pull of the CoM back to its lane (the initial lateral position)
@@ -151,7 +152,7 @@ class Walker:
         c = self.cfg
         feet = [state.foot[f"{s}_foot"]["position"] for s in SIDES]
         ground = self.ground(float(state.com[0]), float(state.com[1]))
-        self.com_height = (float(state.com[2]) - ground) if c.com_height is None else c.com_height
+        self.com_height = (float(state.com[2]) - ground - c.com_lowering) if c.com_height is None else c.com_height
         fans = [state.thruster[n]["position"][:2] - state.com[:2] for n in state.thruster]
         self.lip = ThrusterLip(mass=self.robot.mass, z_c=self.com_height, arm=float(np.mean([abs(f[1]) for f in fans])),
                                fan_x=float(np.mean([f[0] for f in fans])), g=c.gravity,

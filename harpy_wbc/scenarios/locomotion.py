@@ -128,14 +128,22 @@ def _late(log, seconds: float):
 
 
 # ------------------------------------------------------------------------------------------------- walk
+WALK_LOWERING_PER_SPEED = 0.08  # m of CoM height per m/s above 0.5 m/s
+
+
 def build_walk(params: dict, seed: int) -> ScenarioSetup:
     heading = math.radians(params["heading_deg"])
 
     def success(log, m) -> bool:
         return (not m["fell"]) and _speed_ok(m["mean_speed_mps"], params["speed"])
 
+    # above 0.5 m/s the stance leg sweeps a longer arc: at 1.0 m/s from the standing height its knee reached
+    # 10 deg against its 8.6 deg straight-leg stop and the walk fell at 3.7 s (measured). Walking lower keeps
+    # the knee bent: 8 cm lower per m/s above 0.5 m/s (1.0 m/s: 4 cm lower, which walks 20 s; 0.46-0.50 m
+    # of CoM height all did)
+    lowering = WALK_LOWERING_PER_SPEED * max(abs(params["speed"]) - 0.5, 0.0)
     return walking_setup(params, seed, walker={"speed": params["speed"], "heading": heading,
-                                               "swing_time": params["swing_time"]},
+                                               "swing_time": params["swing_time"], "com_lowering": lowering},
                          thrusters=params["thrusters"], thrust_share=params["thrust_share"], success=success,
                          travel=(math.cos(heading), math.sin(heading)))
 
