@@ -88,6 +88,14 @@ def test_walk_holds_its_commanded_speed():
     assert m["thrust_energy_j"] > 0 and m["cost_of_transport"] is not None
 
 
+def test_a_fast_walk_goes_lower_and_keeps_its_speed():
+    """At 1.0 m/s from the standing height the walk fell at 3.7 s (the knee on its straight-leg stop)."""
+    m = scenarios.run("walk", {"speed": 1.0}, duration=6.0).metrics
+    _check_common(m)
+    assert m["success"] and not m["fell"], m
+    assert abs(m["mean_speed_mps"] - 1.0) <= 0.2, m
+
+
 def test_push_with_the_fans_is_recovered():
     m = scenarios.run("push", {"impulse_ns": 4.0, "push_time": 2.0}, duration=4.5).metrics
     _check_common(m)
