@@ -7,7 +7,11 @@ Definitions, all from MuJoCo's state and contact forces, never from the controll
 * ``distance_m``: base displacement along the direction of travel; ``mean_speed_mps`` that over the
   time since the walk started.
 * ``max_friction_ratio``: the largest ``|f_t| / f_n`` of a foot in stance (f_n > 2 N).
-* ``max_foot_slip_m``: the largest horizontal travel of a foot within one contact (f_n > 2 N).
+* ``max_foot_slip_m``: the largest horizontal travel of a foot (its sphere's centre) within one contact
+  (f_n > 2 N). A sphere that rolls moves its centre without sliding (``r`` per radian of roll), so
+  ``max_foot_sliding_m`` is the sliding alone: the contact point's motion over the ground,
+  ``s = sum (dp + dtheta x (-r n))`` within a contact (``dp`` the centre's step, ``dtheta`` the foot's
+  rotation step, ``n`` the ground's normal), its largest tangential norm.
 * ``thrust_energy_j``: the fans' electrical energy (``harpy_wbc.energy``); ``joint_energy_j`` the
   drives' positive mechanical work plus the magnitude of their negative work, ``sum |tau qdot| dt``
   sampled at the control rate; ``cost_of_transport`` = their sum / (m g distance), null when the
@@ -54,6 +58,41 @@ def foot_slip(log) -> float:
                 worst = max(worst, float(np.linalg.norm(pos[:2] - start)))
             else:
                 start = None
+    return worst
+
+
+def foot_sliding(log, robot, terrain=None) -> float:
+    """Largest tangential sliding of a foot's contact point during one contact (m); see the module doc."""
+    import pinocchio as pin
+
+    model, data = robot.model, robot.model.createData()
+    frames = [robot.frame_ids["left_foot"], robot.frame_ids["right_foot"]]
+    radius = robot.params.geometry.foot_radius
+    worst = 0.0
+    previous = [None, None]  # per foot: (centre, rotation) of the last sample in contact
+    slide = [np.zeros(3), np.zeros(3)]
+    for q, forces in zip(log.q, log.foot_force):
+        in_contact = [forces[i, 2] > CONTACT_FORCE_N for i in range(2)]
+        if not any(in_contact):
+            previous = [None, None]
+            continue
+        pin.framesForwardKinematics(model, data, q)
+        for i in range(2):
+            if not in_contact[i]:
+                previous[i] = None
+                continue
+            placement = data.oMf[frames[i]]
+            centre, rotation = placement.translation.copy(), placement.rotation.copy()
+            normal = np.array([0.0, 0.0, 1.0]) if terrain is None else terrain.normal_rotation(centre[0], centre[1])[:, 2]
+            if previous[i] is None:
+                slide[i] = np.zeros(3)
+            else:
+                p0, r0 = previous[i]
+                turn = r0 @ pin.log3(r0.T @ rotation)  # the rotation step, world axes
+                slide[i] += (centre - p0) + np.cross(turn, -radius * normal)
+                tangential = slide[i] - float(slide[i] @ normal) * normal
+                worst = max(worst, float(np.linalg.norm(tangential)))
+            previous[i] = (centre, rotation)
     return worst
 
 
@@ -106,6 +145,7 @@ def compute_metrics(log, setup, params: dict, scenario: str, seed: int, wall_tim
         "cost_of_transport": round((e_thrust + e_joint) / (weight * distance), 3) if distance > 0.05 else None,
         "max_friction_ratio": round(friction_ratio, 4),
         "max_foot_slip_m": round(foot_slip(log), 4),
+        "max_foot_sliding_m": round(foot_sliding(log, robot, getattr(setup.plant.config, "terrain", None)), 4),
         "limit_violations": int(violations),
         "qp_failures": qp_failures,
         "mpc_failures": mpc_failures,

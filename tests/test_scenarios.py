@@ -145,3 +145,48 @@ def test_every_scenario_names_a_script_that_exists():
     for name, scenario in scenarios.SCENARIOS.items():
         assert scenario.script, name
         assert (root / scenario.script).is_file(), f"{name}: {scenario.script} is missing"
+
+
+def _foot_log(robot, poses, foot_force_left=20.0):
+    """A log of the robot moved rigidly through base placements ``poses``, the left foot loaded."""
+    from types import SimpleNamespace
+
+    import pinocchio as pin
+
+    data = robot.model.createData()
+    qs, feet = [], []
+    for pose in poses:
+        q = robot.q_neutral.copy()
+        q[:7] = pin.SE3ToXYZQUAT(pose)
+        pin.framesForwardKinematics(robot.model, data, q)
+        qs.append(q)
+        feet.append([data.oMf[robot.frame_ids[f"{s}_foot"]].translation.copy() for s in ("left", "right")])
+    force = np.zeros((len(poses), 2, 3))
+    force[:, 0, 2] = foot_force_left
+    return SimpleNamespace(q=np.array(qs), foot_pos=np.array(feet), foot_force=force)
+
+
+def test_a_rolling_foot_is_not_sliding_but_a_dragged_one_is():
+    """Closed forms: the whole robot turned about the left sphere's bottom point rolls it (its centre moves
+    r phi, its contact point stays); the whole robot translated drags it (both move the same)."""
+    import pinocchio as pin
+
+    from harpy_wbc.metrics import foot_sliding, foot_slip
+    from harpy_wbc.model.robot import load_harpy
+
+    robot = load_harpy()
+    r = robot.params.geometry.foot_radius
+    data = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, data, robot.q_neutral)
+    bottom = data.oMf[robot.frame_ids["left_foot"]].translation - np.array([0.0, 0.0, r])
+    base = pin.XYZQUATToSE3(robot.q_neutral[:7])
+    about = pin.SE3(np.eye(3), bottom)
+    phis = np.linspace(0.0, 0.2, 41)
+    rolled = [about * pin.SE3(pin.exp3(np.array([0.0, phi, 0.0])), np.zeros(3)) * about.inverse() * base for phi in phis]
+    log = _foot_log(robot, rolled)
+    assert foot_slip(log) == pytest.approx(r * 0.2, rel=0.02)  # the centre rolls r phi
+    assert foot_sliding(log, robot) < 1e-4
+    dragged = [pin.SE3(np.eye(3), np.array([0.01 * k / 40, 0.0, 0.0])) * base for k in range(41)]
+    log = _foot_log(robot, dragged)
+    assert foot_sliding(log, robot) == pytest.approx(0.01, abs=1e-9)
+    assert foot_slip(log) == pytest.approx(0.01, abs=1e-9)
