@@ -66,6 +66,7 @@ class WalkerConfig:
     double_support_time: float = 0.05  # s
     ramp_time: float = 0.04  # s, contact weight 0 -> 1 after touchdown
     step_height: float = 0.06  # m, the swing curve's middle control point above the step
+    approach_height: float = 0.015  # m: the retargeted swing comes down through this point above its target (0: no)
     touchdown_depth: float = 0.005  # m, the swing curve ends this far below the ground (a firm touchdown)
     touch_tolerance: float = 0.004  # m, sphere bottom within this of the ground: touched down
     descent_speed: float = 0.3  # m/s, a late swing keeps descending
@@ -266,7 +267,7 @@ class Walker:
         c = self.cfg
         start = state.foot[f"{side}_foot"]["position"].copy()
         self.swing = SwingTrajectory(start, self._landing_point(start[:2] if self.plan is None else None), c.step_height,
-                                     t, c.swing_time)
+                                     t, c.swing_time, approach=c.approach_height)
         self.phase = "swing"
 
     def _landing_point(self, xy=None) -> np.ndarray:

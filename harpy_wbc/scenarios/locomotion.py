@@ -31,7 +31,7 @@ START_TIME = 0.5  # s: the robot stands (and shifts its weight) before its first
 # without fans the lateral sway must be caught by the feet alone: narrower, slower steps (measured: with the
 # default 0.25 s swings the legs alone fall within 6 s in place; with these they step in place for 10 s)
 LEGS_ONLY_GAIT = {"swing_time": 0.3, "double_support_time": 0.1, "step_width": 0.07, "double_support_gain": 5.0,
-                  "freeze_time": 0.08}
+                  "freeze_time": 0.08, "approach_height": 0.0}  # (the vertical approach: falls at 2.9 s in place)
 
 
 class StandPhaseGovernor:
