@@ -116,6 +116,15 @@ def test_a_dead_fan_is_found_within_tens_of_milliseconds():
     assert m["detected_after_s"] is not None and m["detected_after_s"] < 0.05, m
 
 
+def test_the_default_thruster_failure_is_survived():
+    """The left fan stops at 3 s while walking; the robot stands on (MuJoCo's state: no fall 3 s later).
+    Other failure times still fall (docs/scenarios/thruster-failure.md): this guards the default case."""
+    m = scenarios.run("thruster-failure", {}, duration=6.0).metrics
+    assert m["limit_violations"] == 0
+    assert m["detected_after_s"] is not None and m["detected_after_s"] < 0.05, m
+    assert m["success"] and not m["fell"], m
+
+
 def test_locomotion_scenarios_reject_bad_keys():
     with pytest.raises(ParameterError, match="slope_deg"):
         scenarios.run("slope", {"slope_deg": "90"})
