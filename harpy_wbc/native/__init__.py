@@ -16,6 +16,7 @@ from __future__ import annotations
 import hashlib
 import importlib.util
 import os
+import shutil
 import subprocess
 import sys
 import sysconfig
@@ -93,8 +94,9 @@ def build(verbose: bool = False) -> Path:
     if out.is_file():
         return out
     BUILD_DIR.mkdir(exist_ok=True)
-    tmp = out.with_suffix(".tmp")
-    objects = BUILD_DIR / "obj"
+    # per-process scratch names: two builds at once (a test and a make, say) must not write the same files
+    tmp = out.with_name(f"{out.name}.{os.getpid()}.tmp")
+    objects = BUILD_DIR / f"obj-{os.getpid()}"
     objects.mkdir(exist_ok=True)
     for cmd in compile_commands(tmp, objects):
         if verbose:
@@ -106,8 +108,9 @@ def build(verbose: bool = False) -> Path:
         if run.returncode != 0:
             raise NativeBuildError(f"compiling {Path(cmd[-1]).name if '-c' in cmd else SOURCE.name} failed:\n{run.stderr[-4000:]}")
     tmp.replace(out)
+    shutil.rmtree(objects, ignore_errors=True)
     for old in BUILD_DIR.glob(f"{MODULE}-*"):
-        if old != out:
+        if old != out and not old.name.endswith(".tmp"):
             old.unlink(missing_ok=True)
     return out
 
