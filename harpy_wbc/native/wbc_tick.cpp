@@ -180,7 +180,6 @@ struct Builder {
   Vec bu, bl, lam, lam_prev;
   std::vector<int> sense;
   bool warm_start = true, have_lam = false;
-  int last_iterations = 0;
   int n_eq = 8;
 
   explicit Builder(const Config &config) : c(config) {}
@@ -238,7 +237,6 @@ struct Builder {
     }
     have_lam = res.exitflag == 1;
     if (have_lam) lam_prev = lam;
-    last_iterations = res.iter;
     const Vec gx = G * x;
     double violation = 0.0;
     for (int i = 0; i < m_rows; ++i) violation = std::max(violation, std::max(glo[i] - gx[i], gx[i] - gup[i]));
@@ -596,7 +594,6 @@ PYBIND11_MODULE(_wbc_tick, m) {
   py::class_<Builder>(m, "Builder")
       .def(py::init<const Config &>())
       .def("bind", &Builder::bind)
-      .def("build", &Builder::build, py::arg("state"))
       .def("build_refs", &Builder::build_refs, py::arg("state"), py::arg("refs"), py::arg("default_fraction"),
            py::arg("fan_left"), py::arg("fan_right"))
       .def_readwrite("warm_start", &Builder::warm_start)

@@ -289,7 +289,7 @@ class WbcBuilder:
                         if name != "dynamics"}
 
     # --------------------------------------------------------------------------------------------
-    def _setup_native(self, state: RobotState) -> None:
+    def _setup_native(self) -> None:
         """Hand the C++ builder this builder's constants and buffers (once)."""
         mod = native_tick.load()
         cfg, w = self.config, self.config.weights
@@ -324,54 +324,57 @@ class WbcBuilder:
         self._native_problem: WbcProblem | None = None
         self._task_layouts: dict = {}
 
-    def _task_layout(self, key: tuple) -> dict:
-        """The ``tasks`` map of a build with these active contacts, swing feet, posture and thrust plan."""
-        layout = self._task_layouts.get(key)
-        if layout is None:
-            active, swing, posture, tracking, net = key
-            w = self.config.weights
-            tasks, r = {}, 0
+    def _task_key(self, refs: References, active) -> tuple:
+        """What decides the task rows' layout: active contacts, swing feet, posture, thrust plan, net-thrust cost."""
+        w = self.config.weights
+        return (tuple(active), tuple(side for side in SIDES if side in refs.swing), refs.posture is not None,
+                refs.thrust_ref is not None and w.get("thrust_tracking", 0.0) > 0,
+                w.get("thrust_net_horizontal", 0.0) > 0 and bool(active))
+
+    def _tasks_for(self, key: tuple) -> tuple[dict, int]:
+        """The ``tasks`` map of a build with this :meth:`_task_key`, and its number of task rows."""
+        active, swing, posture, tracking, net = key
+        w = self.config.weights
+        tasks, r = {}, 0
+        for i in active:
+            tasks[f"contact_{SIDES[i]}"] = (slice(r, r + 3), w["contact"])
+            r += 3
+        if w.get("spring_damping", 0.0) > 0:
             for i in active:
-                tasks[f"contact_{SIDES[i]}"] = (slice(r, r + 3), w["contact"])
-                r += 3
-            if w.get("spring_damping", 0.0) > 0:
-                for i in active:
-                    tasks[f"spring_damping_{SIDES[i]}"] = (slice(r, r + 1), w["spring_damping"])
-                    r += 1
-            tasks["com"] = (slice(r, r + 3), w["com"])
-            tasks["torso"] = (slice(r + 3, r + 6), w["torso"])
+                tasks[f"spring_damping_{SIDES[i]}"] = (slice(r, r + 1), w["spring_damping"])
+                r += 1
+        tasks["com"] = (slice(r, r + 3), w["com"])
+        tasks["torso"] = (slice(r + 3, r + 6), w["torso"])
+        r += 6
+        for side in swing:
+            tasks[f"swing_{side}"] = (slice(r, r + 3), w["swing"])
+            r += 3
+        if posture:
+            tasks["posture"] = (slice(r, r + 6), w["posture"])
             r += 6
-            for side in swing:
-                tasks[f"swing_{side}"] = (slice(r, r + 3), w["swing"])
-                r += 3
-            if posture:
-                tasks["posture"] = (slice(r, r + 6), w["posture"])
-                r += 6
-            if w["angular_momentum"] > 0:
-                tasks["angular_momentum"] = (slice(r, r + 3), w["angular_momentum"])
-                r += 3
-            if tracking:
-                tasks["thrust_tracking"] = (None, w["thrust_tracking"])
-            for name in ("thrust_effort", "thrust_smoothness", "force_regularization"):
-                tasks[name] = (None, w[name])
-            if net:
-                tasks["thrust_net_horizontal"] = (None, w["thrust_net_horizontal"])
-            layout = self._task_layouts[key] = (tasks, r)
-        return layout
+        if w["angular_momentum"] > 0:
+            tasks["angular_momentum"] = (slice(r, r + 3), w["angular_momentum"])
+            r += 3
+        if tracking:
+            tasks["thrust_tracking"] = (None, w["thrust_tracking"])
+        for name in ("thrust_effort", "thrust_smoothness", "force_regularization"):
+            tasks[name] = (None, w[name])
+        if net:
+            tasks["thrust_net_horizontal"] = (None, w["thrust_net_horizontal"])
+        return tasks, r
 
     def _build_native(self, s: RobotState, refs: References) -> WbcProblem:
         """:meth:`build` by the C++ twin: it reads the references and writes the rows into this builder's buffers."""
         if self._native_builder is None:
-            self._setup_native(s)
-        cfg, w = self.config, self.config.weights
-        contact, swing = refs.contact, refs.swing
-        n_rows = self._native_builder.build_refs(s.native, refs, cfg.max_thrust_fraction, self.fan_enabled[0],
+            self._setup_native()
+        n_rows = self._native_builder.build_refs(s.native, refs, self.config.max_thrust_fraction, self.fan_enabled[0],
                                                  self.fan_enabled[1])
-        active = tuple(i for i, side in enumerate(SIDES) if contact.get(side, 0.0) > 0.0)
-        tracking = refs.thrust_ref is not None and w.get("thrust_tracking", 0.0) > 0
-        key = (active, tuple(side for side in SIDES if side in swing), refs.posture is not None, tracking,
-               w.get("thrust_net_horizontal", 0.0) > 0 and bool(active))
-        tasks, expected = self._task_layout(key)
+        contact = refs.contact
+        key = self._task_key(refs, [i for i, side in enumerate(SIDES) if contact.get(side, 0.0) > 0.0])
+        layout = self._task_layouts.get(key)  # the config is read at the first build: the layouts can be kept
+        if layout is None:
+            layout = self._task_layouts[key] = self._tasks_for(key)
+        tasks, expected = layout
         if n_rows != expected:
             raise RuntimeError(f"the C++ builder wrote {n_rows} task rows, the layout has {expected}")
         problem = self._native_problem
@@ -527,7 +530,6 @@ class WbcBuilder:
         # ---- tasks on the accelerations, stacked: rows K (scaled by sqrt(w)), targets k
         K, kk = self.K, self.k
         r = 0
-        tasks = {}
         sq = self._sqrt_w
         for i in active:
             foot = feet[i]
@@ -539,7 +541,6 @@ class WbcBuilder:
             normal = R[:, 2]
             vt = vc - (normal @ vc) * normal
             kk[r:r + 3] = sq["contact"] * (-foot["contact_drift"] - cfg.contact_kv * vt)
-            tasks[f"contact_{SIDES[i]}"] = (slice(r, r + 3), w["contact"])
             r += 3
         if w.get("spring_damping", 0.0) > 0:
             # a landing foot's spring, pushed by the leg's momentum, overshoots far past its static compression and
@@ -549,17 +550,14 @@ class WbcBuilder:
                 K[r, :] = 0.0
                 K[r, vi] = sq["spring_damping"]
                 kk[r] = sq["spring_damping"] * (-cfg.spring_kd * s.v[vi])
-                tasks[f"spring_damping_{SIDES[i]}"] = (slice(r, r + 1), w["spring_damping"])
                 r += 1
         a_com = refs.com_acceleration + cfg.com_kp * (refs.com - s.com) + cfg.com_kd * (refs.com_velocity - s.com_velocity)
         K[r:r + 3] = sq["com"] * s.J_com
         kk[r:r + 3] = sq["com"] * (a_com - s.com_drift)
-        tasks["com"] = (slice(r, r + 3), w["com"])
         r += 3
         err = pin.log3(refs.base_rotation.T @ s.base_rotation)  # base frame
         K[r:r + 3] = sq["torso"] * self._select_base_angular
         kk[r:r + 3] = sq["torso"] * (-cfg.torso_kp * err + cfg.torso_kd * (refs.base_angular_velocity - s.v[3:6]))
-        tasks["torso"] = (slice(r, r + 3), w["torso"])
         r += 3
         for i, side in enumerate(SIDES):
             if side in refs.swing:
@@ -568,17 +566,14 @@ class WbcBuilder:
                 a_des = a_ref + cfg.swing_kp * (p_ref - foot["position"]) + cfg.swing_kd * (v_ref - foot["J"] @ s.v)
                 K[r:r + 3] = sq["swing"] * foot["J"]
                 kk[r:r + 3] = sq["swing"] * (a_des - foot["drift"])
-                tasks[f"swing_{side}"] = (slice(r, r + 3), w["swing"])
                 r += 3
         if refs.posture is not None:
             K[r:r + 6] = sq["posture"] * self._select_actuated
             kk[r:r + 6] = sq["posture"] * (cfg.posture_kp * (refs.posture[self.act_q] - q) - cfg.posture_kd * v)
-            tasks["posture"] = (slice(r, r + 6), w["posture"])
             r += 6
         if w["angular_momentum"] > 0:
             K[r:r + 3] = sq["angular_momentum"] * s.A_g[3:6]
             kk[r:r + 3] = sq["angular_momentum"] * (-cfg.angular_momentum_kd * s.momentum[3:6] - s.momentum_drift[3:6])
-            tasks["angular_momentum"] = (slice(r, r + 3), w["angular_momentum"])
             r += 3
         Kr, kr = K[:r], kk[:r]
         H = self.H_const.copy()
@@ -592,10 +587,6 @@ class WbcBuilder:
             wt = w["thrust_tracking"]
             H[self._thrust_idx, self._thrust_idx] += wt
             g[20:24] -= wt * np.asarray(refs.thrust_ref, dtype=float).reshape(4)
-            tasks["thrust_tracking"] = (None, wt)
-        tasks["thrust_effort"] = (None, w["thrust_effort"])
-        tasks["thrust_smoothness"] = (None, w["thrust_smoothness"])
-        tasks["force_regularization"] = (None, w["force_regularization"])
         wh = w.get("thrust_net_horizontal", 0.0)
         if wh > 0 and active:
             # with a foot down, the fans' net horizontal force (t_x,L + t_x,R)^2 is penalised: the gimbals may
@@ -604,7 +595,9 @@ class WbcBuilder:
             H[22, 22] += wh
             H[20, 22] += wh
             H[22, 20] += wh
-            tasks["thrust_net_horizontal"] = (None, wh)
+        tasks, expected = self._tasks_for(self._task_key(refs, active))
+        if r != expected:
+            raise RuntimeError(f"the builder wrote {r} task rows, its task map has {expected}")
 
         return WbcProblem(H=H, g=g, A=G[:n_eq], b=glo[:n_eq], C=G[n_eq:], l=glo[n_eq:], u=gup[n_eq:], lb=lb, ub=ub,
                           eq_rows=self.eq_rows, in_rows=self.in_rows, tasks=tasks, task_rows=(Kr, kr),

@@ -108,9 +108,7 @@ class WbcSolver:
         elif not sol[10] <= self.tolerance:  # NaN-safe
             status = f"solved, but the solution violates its constraints by {sol[10]:.2e}"
         else:
-            return WbcSolution(ok=True, status="solved", x=x, dv=x[:14], forces=x[14:20].reshape(2, 3),
-                               thrust=x[20:24].reshape(2, 2), torque=sol[0:6].copy(), thrust_command=sol[6:8].copy(),
-                               gimbal=sol[8:10].copy(), stop_forces=x[24:26], solve_us=solve_us)
+            return _solved(p, x, sol[0:6].copy(), sol[6:8].copy(), sol[8:10].copy(), "solved", solve_us)
         return WbcSolution(ok=False, status=status, x=x, diagnosis=diagnose(p, self), solve_us=solve_us)
 
     def _proxsuite(self, p: WbcProblem) -> tuple[np.ndarray, bool, str]:
@@ -199,10 +197,17 @@ class WbcSolver:
         command = (magnitude - beta * prev) / (1.0 - beta) if beta < 1.0 else magnitude
         g_max, t_max = self.gimbal_range, self.max_thrust
         gimbal = [min(max(math.atan2(tx, tz), -g_max), g_max) if tz > 1e-9 else 0.0 for tx, tz in thrust]
-        return WbcSolution(
-            ok=True, status=status, x=x, dv=x[:14], forces=x[14:20].reshape(2, 3), thrust=thrust, torque=T @ x + t0,
-            thrust_command=np.array([min(max(c, 0.0), t_max) for c in command]), gimbal=np.array(gimbal),
-            stop_forces=x[24:26], solve_us=solve_us)
+        return _solved(p, x, T @ x + t0, np.array([min(max(c, 0.0), t_max) for c in command]), np.array(gimbal),
+                       status, solve_us)
+
+
+def _solved(p: WbcProblem, x: np.ndarray, torque, thrust_command, gimbal, status: str, solve_us: float) -> WbcSolution:
+    """A successful solution record: ``x`` split by the problem's layout, with the command it makes."""
+    L = p.layout
+    return WbcSolution(ok=True, status=status, x=x, dv=x[L.dv], forces=x[L.force(0).start:L.force(1).stop].reshape(2, 3),
+                       thrust=x[L.thrust(0).start:L.thrust(1).stop].reshape(2, 2), torque=torque,
+                       thrust_command=thrust_command, gimbal=gimbal, stop_forces=x[L.stop(0):L.stop(1) + 1],
+                       solve_us=solve_us)
 
 
 def task_residuals(p: WbcProblem, x: np.ndarray) -> dict:

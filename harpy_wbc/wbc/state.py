@@ -42,7 +42,11 @@ def skew(w: np.ndarray) -> np.ndarray:
 
 
 def _native_prototype(robot: HarpyModel):
-    """The C++ state for ``robot`` (its URDF parsed once per robot and checked), or None with the reason."""
+    """The C++ state for ``robot`` (its URDF parsed once per robot and checked), or None with the reason.
+
+    The check compares the C++ mass matrix and nonlinear effects with this module's Python path at a test
+    configuration; a mismatch (a model changed in Python after loading) warns once.
+    """
     cached = getattr(robot, "_native_prototype", None)
     if cached is not None:
         return cached
@@ -52,21 +56,19 @@ def _native_prototype(robot: HarpyModel):
     else:
         proto = module.State(str(robot.urdf_path), robot.model.armature.copy(), list(FOOT_FRAMES), list(THRUSTER_FRAMES),
                              BASE_FRAME, robot.params.geometry.foot_radius)
-        m = robot.model
-        q = robot.q_neutral.copy()
-        q[7:] += 0.05
-        v = np.linspace(-0.3, 0.3, m.nv)
         reason = None
-        if (proto.nq, proto.nv) != (m.nq, m.nv):
+        if (proto.nq, proto.nv) != (robot.model.nq, robot.model.nv):
             reason = "the C++ model's dimensions differ from the Python model's"
         else:
-            d = m.createData()
-            M = pin.crba(m, d, q, pin.Convention.WORLD)
-            M = np.triu(M) + np.triu(M, 1).T
-            h = pin.nonLinearEffects(m, d, q, v)
+            q = robot.q_neutral.copy()
+            q[7:] += 0.05
+            v = np.linspace(-0.3, 0.3, robot.model.nv)
+            reference = RobotState(robot, native=False).update(q, v)
             proto.update(q, v)
-            if not (np.allclose(proto.M, M, atol=1e-9) and np.allclose(proto.h, h, atol=1e-9)):
+            if not (np.allclose(proto.M, reference.M, atol=1e-9) and np.allclose(proto.h, reference.h, atol=1e-9)):
                 reason = "the Python model was changed after loading (its mass matrix differs from the URDF's)"
+        if reason:
+            warnings.warn(f"RobotState: {reason}; using the Python path", stacklevel=3)
         result = (None, reason) if reason else (proto, None)
     robot._native_prototype = result
     return result
@@ -98,8 +100,6 @@ class RobotState:
             proto, reason = _native_prototype(robot)
             if proto is None and native:
                 raise ParameterError(f"native=True, but {reason}")
-            if proto is None and reason and "changed" in reason:
-                warnings.warn(f"RobotState: {reason}; using the Python path", stacklevel=2)
             if proto is not None:
                 self.native = type(proto)(proto)
                 self._bind_native_views()
