@@ -20,7 +20,8 @@ from harpy_wbc import scenarios
 KEEP = ("success", "fell", "fall_time_s", "mean_speed_mps", "distance_m", "max_foot_slip_m", "thrust_energy_j",
         "joint_energy_j", "cost_of_transport", "realtime_factor", "limit_violations", "qp_failures", "recovered",
         "distance_along_slope_m", "effective_gravity_mps2", "gravity_error_fraction", "detected_after_s",
-        "distance_after_failure_m", "cleared", "landing_peak_grf_n", "walking_after_landing", "max_friction_ratio")
+        "distance_after_failure_m", "cleared", "landing_peak_grf_n", "walking_after_landing", "max_friction_ratio",
+        "fan_push_deg")
 
 
 def _run(job):
@@ -36,7 +37,7 @@ def jobs(quick: bool):
     out = []
     for speed in ((0.5,) if quick else (0.0, 0.3, 0.5, 0.7, 1.0)):
         out.append(("walk", {"speed": speed}, 20.0))
-    for angle in ((10.0,) if quick else (5.0, 10.0, 15.0, 20.0, 30.0)):
+    for angle in ((30.0,) if quick else (5.0, 10.0, 15.0, 20.0, 25.0, 30.0, 35.0, 40.0, 45.0)):
         out.append(("slope", {"slope_deg": angle}, None))
     for fans in (True, False):
         for impulse in ((2.0,) if quick else (1.0, 2.0, 3.0, 4.0, 6.0, 8.0)):

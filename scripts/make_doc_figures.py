@@ -20,7 +20,7 @@ RUNS = {  # name: (scenario, overrides, duration or None for the scenario's own)
     "trot-capture": ("trot-capture", {"push_ns": 1.5}, None),
     "stand": ("stand", {"push_ns": 2.0}, None),
     "walk": ("walk", {"speed": 0.5}, 8.0),
-    "slope": ("slope", {"slope_deg": 15.0}, None),
+    "slope": ("slope", {"slope_deg": 30.0}, None),
     "jump": ("jump", {"obstacle_height_m": 1.0}, None),
     "push": ("push", {"impulse_ns": 3.0}, None),
     "lunar": ("lunar", {"gravity_fraction": 0.17}, 6.0),
@@ -28,31 +28,46 @@ RUNS = {  # name: (scenario, overrides, duration or None for the scenario's own)
 }
 
 
-def jump_snapshots(result, directory: Path) -> None:
-    """The jump's apex and the pose 1 s after its landing, with the box (docs/figures/jump/{apex,landed}.png)."""
+def snapshots(result, directory: Path, picks: dict, camera=(1.6, -1.8, 0.9)) -> None:
+    """Replay frames as pictures, ``picks`` = {name: log index} -> directory/NAME.png, the camera following the base
+    from ``camera`` (m, relative to it)."""
     import meshcat.transformations as mt
-    import numpy as np
 
     from harpy_wbc.viz.browser import chromium_path, screenshot
     from harpy_wbc.viz.replay import ReplayScene
 
     if chromium_path() is None:
-        print("jump snapshots skipped: no chromium")
+        print("snapshots skipped: no chromium")
         return
     log, plant = result.log, result.setup.plant
-    landing = result.metrics["landing_time_s"]
-    picks = {"apex": int(np.argmax(log.q[:, 2]))}
-    if landing is not None:
-        picks["landed"] = int(np.searchsorted(log.t, landing + 1.0))
     for name, k in picks.items():
         scene = ReplayScene(plant.robot, plant.config.terrain)
         scene.show(log.q[k], log.thrust[k], log.foot_force[k])
         scene.vis.set_transform(mt.translation_matrix([-float(log.q[k, 0]), -float(log.q[k, 1]), 0.55 - float(log.q[k, 2])]))
-        scene.look_from([1.6, -1.8, 0.9])
+        scene.look_from(list(camera))
         page = directory / f"{name}.html"
         page.write_text(scene.vis.static_html())
         screenshot(page, directory / f"{name}.png", width=800, height=500)
         page.unlink()
+
+
+def jump_snapshots(result, directory: Path) -> None:
+    """The jump's apex and the pose 1 s after its landing, with the box (docs/figures/jump/{apex,landed}.png)."""
+    import numpy as np
+
+    log, landing = result.log, result.metrics["landing_time_s"]
+    picks = {"apex": int(np.argmax(log.q[:, 2]))}
+    if landing is not None:
+        picks["landed"] = int(np.searchsorted(log.t, landing + 1.0))
+    snapshots(result, directory, picks)
+
+
+def slope_snapshots(result, directory: Path) -> None:
+    """Two poses on the slope, 9 s and 12 s into the run (docs/figures/slope/climb_*.png)."""
+    import numpy as np
+
+    snapshots(result, directory, {f"climb_{t}s": min(int(np.searchsorted(result.log.t, t)), len(result.log) - 1) for t in (9, 12)},
+              camera=(-0.6, -2.0, 0.5))  # from the side and downhill: uphill the camera would be inside the slope
 
 
 def main(names) -> int:
@@ -66,6 +81,8 @@ def main(names) -> int:
         (DOCS / "figures" / name / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
         if name == "jump":
             jump_snapshots(result, DOCS / "figures" / name)
+        if name == "slope":
+            slope_snapshots(result, DOCS / "figures" / name)
         print(f"{name}: success {result.metrics['success']}")
     return 0
 

@@ -34,6 +34,46 @@ def test_fans_behind_the_com_shift_the_pivot_back():
     assert a[0] > 0
 
 
+def test_a_forward_fan_push_moves_the_pivot_back_by_the_fans_height_above_the_foot():
+    """Checked against the rigid body's own balance: where the LIP comes to rest, the point foot's force
+    (-F_x, m g - T) and the fans' (F_x, T) at (e, h) from the CoM sum to zero force and zero moment about it."""
+    m, z_c, e, h = 4.0, 0.5, -0.025, 0.19
+    lip = ThrusterLip(mass=m, z_c=z_c, arm=0.26, fan_x=e, fan_height=h)
+    f, push = 8.0, 3.0  # N per fan, N forward
+    rest = -lip.pivot_shift(f, f, push)[0]  # the foot this far ahead of the CoM: no acceleration
+    np.testing.assert_allclose(lip.acceleration([0.0, 0.0], [rest, 0.0], f, f, push), 0.0, atol=1e-12)
+    foot_force = np.array([-push, m * lip.g - 2 * f])  # (x, z), N
+    moment = (-z_c) * foot_force[0] - rest * foot_force[1] + (h * push - e * 2 * f)  # r_z F_x - r_x F_z, about y
+    assert abs(moment) < 1e-9
+    # so the pivot's lag behind the foot is (z_c + h) tan(phi), whatever the lift: phi = atan(push / foot load)
+    phi = np.arctan(push / foot_force[1])
+    np.testing.assert_allclose(rest - (-lip.pivot_shift(f, f)[0]), (z_c + h) * np.tan(phi))
+
+
+def test_walker_rejects_a_push_without_friction():
+    with pytest.raises(ParameterError, match="push_margin"):
+        WalkerConfig(push_margin=0.1)
+    with pytest.raises(ParameterError, match="plan_friction"):
+        WalkerConfig(plan_friction=-0.5)
+
+
+def test_mpc_keeps_the_com_lead_over_its_pivots_within_the_lean_window():
+    """The friction window bounds x_k - p_k at the end of every sample a planned foothold carries."""
+    lip = ThrusterLip(mass=4.0, z_c=0.5, arm=0.26)
+    state, t_rem = np.array([0.0, 0.05, 0.9, 0.0]), 0.15  # walking fast: the free plan leads its pivots far
+    leads = {}
+    for window in (None, (-0.5, 0.04)):
+        mpc = LipMpc(lip, MpcConfig(form="nonlinear", max_collective_fraction=0.0))
+        plan = mpc.solve(state, [0.0, 0.1], "left", t_rem, velocity_ref=(0.9, 0.0), lean_window=window)
+        assert plan.ok, plan.info
+        sched = mpc.schedule(t_rem)
+        carried = sched > 0
+        pivots = plan.footholds[np.maximum(sched - 1, 0), 0]
+        leads[window] = (plan.com[:, 0] - pivots)[carried]
+    assert leads[None].max() > 0.06  # the window binds
+    assert leads[(-0.5, 0.04)].max() <= 0.04 + 1e-6
+
+
 def test_mpc_disturbance_is_a_pivot_shift():
     """A constant disturbance acceleration d in the MPC's rollout equals moving every pivot by -d / omega^2."""
     lip = ThrusterLip(mass=4.0, z_c=0.5, arm=0.26)
@@ -157,4 +197,12 @@ def test_jump_clears_a_half_metre_box_lands_and_walks_on():
 def test_slope_of_ten_degrees_is_climbed_two_metres():
     m = scenarios.run("slope", {"slope_deg": 10.0}).metrics
     _check_common(m)
+    assert m["distance_along_slope_m"] >= 2.0 and m["success"], m
+
+
+def test_slope_of_thirty_degrees_is_climbed_with_the_fans_pushing_uphill():
+    """Past the friction angle (24 deg for the QP's pyramid) only the fans' uphill push makes the climb possible."""
+    m = scenarios.run("slope", {"slope_deg": 30.0}).metrics
+    _check_common(m)
+    assert m["fan_push_deg"] > 10.0, m
     assert m["distance_along_slope_m"] >= 2.0 and m["success"], m

@@ -28,6 +28,24 @@ Each tick :class:`Walker` turns the measured state into :class:`~harpy_wbc.wbc.p
   short at 0.5 m/s without it, from the landing impacts the LIP does not model) is integrated out, as a
   cruise control would.
 * **Torso** level with yaw ``heading``; thrust tracked from the MPC's plan.
+* **Friction in the plan** (``plan_friction`` :math:`\mu`): the pendulum's foot force leans
+  :math:`F_x / F_z = (c - p')/z_c - \tan\phi` from the vertical (heading frame, :math:`p'` the effective pivot). On
+  ground rising at :math:`\theta` along the heading, the friction cone about its normal allows
+  :math:`\tan(\theta - \mathrm{atan}\,\mu) \le -F_x/F_z \le \tan(\theta + \mathrm{atan}\,\mu)`, so the MPC keeps the
+  CoM's lead over every planned pivot within
+  :math:`z_c [\tan\phi - \tan(\theta + \mathrm{atan}\,\mu),\ \tan\phi - \tan(\theta - \mathrm{atan}\,\mu)]`.
+  Without it, a friction-limited stance reads as a backward pull in the disturbance observer, the MPC puts the
+  feet further back, and the next stance is more friction-limited still (measured on 30 deg).
+* **Fans pushing forward** (``push_margin``, with ``plan_friction``; for steep slopes): the fans add a force
+  :math:`F_x = m g_{eff} \tan\phi` along the heading, so in steady walking the feet push back by as much and
+  their force leans :math:`\phi` back from the vertical, into a slope's friction cone. Its moment about the
+  CoM (the fans are :math:`h` above it) moves the pendulum's pivot back by :math:`\delta = (z_c + h)\tan\phi`
+  (:class:`~harpy_wbc.reduced.lip.ThrusterLip`), independent of the lift; the MPC plans the effective
+  pivots :math:`p - \delta` and the feet land :math:`\delta` ahead of them, the CoM trailing its stance foot.
+  The MPC then keeps the collective above what the gimbals need to tilt that far
+  (:math:`T \ge m g \tan\phi / (\tan\gamma + \tan\phi)`, with a margin). The angle follows the ground
+  (``friction_lookahead`` ahead of the CoM): :math:`\phi = \max(0, \theta - \mathrm{atan}\,\mu + \text{margin})`,
+  approached at ``push_rate``; on flat ground a push would itself slide the feet (the cone's backward side).
 
 Frames: world (z up); the heading frame is the world rotated by ``heading`` about z.
 """
@@ -53,6 +71,15 @@ if TYPE_CHECKING:
     from harpy_wbc.sim.terrain import Terrain
 
 _OTHER = {"left": "right", "right": "left"}
+PUSH_COLLECTIVE_MARGIN = 1.3  # the gimbal cone is met by chords, and the fans lag: keep this much more lift
+
+
+def push_collective_fraction(push_angle: float, gimbal_range: float) -> float:
+    """The share of the weight the fans must lift for their gimbals to push forward by ``tan(push_angle)`` of the
+    feet's load: ``F_x = tan(phi) (m g - T) <= tan(gamma) T`` gives ``T / m g >= tan(phi) / (tan(gamma) + tan(phi))``,
+    times :data:`PUSH_COLLECTIVE_MARGIN`."""
+    t = math.tan(push_angle)
+    return PUSH_COLLECTIVE_MARGIN * t / (math.tan(gimbal_range) + t)
 
 
 @dataclass
@@ -90,6 +117,10 @@ class WalkerConfig:
     speed_integral_gain: float = 0.5  # 1/s: the speed handed to the MPC integrates the speed error
     max_speed_bias: float = 0.4  # m/s, the integral's bound
     observer_time: float = 0.3  # s, time constant of the disturbance observer (0: off)
+    plan_friction: float | None = None  # the feet's friction coefficient the MPC bounds the pendulum with (None: not)
+    push_margin: float | None = None  # rad: with plan_friction, the fans push forward on steep ground (module doc)
+    push_rate: float = 0.2  # rad/s: how fast the push angle follows the ground
+    friction_lookahead: float = 0.3  # m: the MPC's friction bound takes the ground's slope this far ahead of the CoM
 
     def __post_init__(self):
         for name in ("swing_time", "double_support_time", "ramp_time", "mpc_period"):
@@ -99,6 +130,10 @@ class WalkerConfig:
             raise ParameterError(f"walking speed must be within +/-2 m/s, got {self.speed!r}")
         if self.first_stance not in SIDES:
             raise ParameterError(f"first_stance must be left or right, got {self.first_stance!r}")
+        if self.plan_friction is not None and not self.plan_friction > 0:
+            raise ParameterError(f"plan_friction must be > 0, got {self.plan_friction!r}")
+        if self.push_margin is not None and not (self.plan_friction is not None and 0.0 <= self.push_margin < 0.5):
+            raise ParameterError("push_margin needs plan_friction and must be in [0, 0.5) rad")
 
 
 class Walker:
@@ -154,10 +189,16 @@ class Walker:
         feet = [state.foot[f"{s}_foot"]["position"] for s in SIDES]
         ground = self.ground(float(state.com[0]), float(state.com[1]))
         self.com_height = (float(state.com[2]) - ground - c.com_lowering) if c.com_height is None else c.com_height
-        fans = [state.thruster[n]["position"][:2] - state.com[:2] for n in state.thruster]
+        fans = [state.thruster[n]["position"] - state.com for n in state.thruster]
         self.lip = ThrusterLip(mass=self.robot.mass, z_c=self.com_height, arm=float(np.mean([abs(f[1]) for f in fans])),
-                               fan_x=float(np.mean([f[0] for f in fans])), g=c.gravity,
-                               max_thrust=self.robot.params.thruster.max_thrust - 0.5 * c.relief_thrust)
+                               fan_x=float(np.mean([f[0] for f in fans])), fan_height=float(np.mean([f[2] for f in fans])),
+                               g=c.gravity, max_thrust=self.robot.params.thruster.max_thrust - 0.5 * c.relief_thrust)
+        self.push_angle = self.peak_push_angle = 0.0  # rad, the fans' forward push now and its largest (see _update_push)
+        self.push_tan = 0.0
+        self.pivot_lag = np.zeros(2)
+        # the steepest push the collective cap leaves the gimbals: PUSH_COLLECTIVE_MARGIN t / (tan gamma + t) <= cap
+        tan_gimbal, cap = math.tan(self.robot.params.thruster.gimbal_range), c.max_collective_fraction
+        self.max_push_angle = math.atan(cap * tan_gimbal / (PUSH_COLLECTIVE_MARGIN - cap)) if cap < PUSH_COLLECTIVE_MARGIN else 0.5 * math.pi
         self._set_step_width(0.5 * abs(float(feet[0][1] - feet[1][1])) if c.step_width is None else c.step_width)
         self.mpc = LipMpc(self.lip, self.mpc_config)
         self._stand_com = state.com.copy()
@@ -191,9 +232,48 @@ class Walker:
         else:
             t_remaining = max(self.touchdown_time + c.double_support_time + c.swing_time - t, 0.02)
         s = np.concatenate([self._to_heading(state.com[:2]), self._to_heading(state.com_velocity[:2])])
-        return self.mpc.solve(s, self._to_heading(stance_foot), self.stance, t_remaining,
-                              velocity_ref=(c.speed + self.speed_bias, 0.0),
-                              thrust_now=thrust_now, lane=self.lane, disturbance=self.disturbance)
+        plan = self.mpc.solve(s, self._to_heading(stance_foot) - self.pivot_lag, self.stance, t_remaining,
+                              velocity_ref=(c.speed + self.speed_bias, 0.0), thrust_now=thrust_now, lane=self.lane,
+                              disturbance=self.disturbance, reach_shift=float(self.pivot_lag[0]),
+                              lean_window=self.lean_window(state))
+        plan.footholds = plan.footholds + self.pivot_lag  # the feet land ahead of the pivots planned
+        return plan
+
+    def ground_rise(self, state: RobotState) -> float:
+        """The ground's slope along the heading ``friction_lookahead`` ahead of the CoM (rad, + uphill)."""
+        ahead = state.com[:2] + self.cfg.friction_lookahead * self.R_heading[:, 0]
+        normal = self.terrain.normal_rotation(float(ahead[0]), float(ahead[1]))[:, 2]
+        return math.atan2(-float(normal[:2] @ self.R_heading[:, 0]), float(normal[2]))
+
+    def lean_window(self, state: RobotState) -> tuple[float, float] | None:
+        """Bounds (m) of the CoM's lead over its pivot that keep the foot's force in the friction cone (module doc);
+        None without ``plan_friction``."""
+        c = self.cfg
+        if c.plan_friction is None:
+            return None
+        rise, cone, z_c = self.ground_rise(state), math.atan(c.plan_friction), self.lip.z_c
+        return z_c * (self.push_tan - math.tan(rise + cone)), z_c * (self.push_tan - math.tan(rise - cone))
+
+    def _update_push(self, t: float, state: RobotState) -> None:
+        """Move the push angle toward what the ground ahead needs (at ``push_rate``), keep the MPC's collective above
+        what it costs, and set the pivot lag it makes: the effective pivot trails the foot by
+        ``delta = (z_c + h) tan(phi)`` (heading frame)."""
+        c = self.cfg
+        wanted = min(max(self.ground_rise(state) - math.atan(c.plan_friction) + c.push_margin, 0.0), self.max_push_angle)
+        dt = 0.0 if self._last_t is None else max(t - self._last_t, 0.0)
+        step = c.push_rate * dt
+        self.push_angle += min(max(wanted - self.push_angle, -step), step)
+        self.peak_push_angle = max(self.peak_push_angle, self.push_angle)
+        self.push_tan = math.tan(self.push_angle)
+        self.pivot_lag[0] = (self.lip.z_c + self.lip.fan_height) * self.push_tan
+        self.mpc_config.min_collective_fraction = (push_collective_fraction(self.push_angle, self.robot.params.thruster.gimbal_range)
+                                                   if self.push_angle > 0 else 0.0)
+
+    def push_force(self, f_left: float, f_right: float) -> float:
+        """The fans' forward force (N, heading frame) with these vertical thrusts: ``m g_eff tan(phi)``."""
+        if self.push_tan == 0.0:
+            return 0.0
+        return self.robot.mass * max(self.lip.g - (f_left + f_right) / self.lip.mass, 0.0) * self.push_tan
 
     def _on_fan_failure(self, failed) -> None:
         """Replan without the failed fan; switch to the ``on_fan_failure`` gait (the MPC is rebuilt for its
@@ -249,7 +329,8 @@ class Walker:
         velocity = self._to_heading(state.com_velocity[:2])
         try:
             stance = self._to_heading(state.foot[f"{self.stance}_foot"]["position"][:2])
-            model = self.lip.acceleration(self._to_heading(state.com[:2]), stance, thrust[0], thrust[1])
+            model = self.lip.acceleration(self._to_heading(state.com[:2]), stance, thrust[0], thrust[1],
+                                          self.push_force(thrust[0], thrust[1]))
         except ParameterError:  # the fans carry the weight: no pendulum to compare with
             model = None
         previous = self._previous
@@ -299,6 +380,8 @@ class Walker:
         if any(failed[j] and self.mpc.fan_max[j] > 0 for j in range(2)):  # a fan died: plan without it, now
             self._on_fan_failure(failed)
         thrust_now = np.maximum(thrust_now - 0.5 * c.relief_thrust, 0.0)  # the plan's share of what the fans make
+        if c.push_margin is not None:
+            self._update_push(t, state)
         self._observe(t, state, thrust_now)
         if self._last_t is not None and c.speed_integral_gain > 0:
             error = c.speed - float(self._to_heading(state.com_velocity[:2])[0])
@@ -347,7 +430,8 @@ class Walker:
         f = plan.thrust[0] if plan is not None else np.zeros(2)
         stance_xy = state.foot[f"{self.stance}_foot"]["position"][:2]
         try:
-            accel_h = self.lip.acceleration(self._to_heading(state.com[:2]), self._to_heading(stance_xy), f[0], f[1])
+            accel_h = self.lip.acceleration(self._to_heading(state.com[:2]), self._to_heading(stance_xy), f[0], f[1],
+                                            self.push_force(f[0], f[1]))
         except ParameterError:
             accel_h = np.zeros(2)
         if self.phase == "double":  # two feet: the centre of pressure can move between them, so the speed is servoed
@@ -364,7 +448,8 @@ class Walker:
             if self._failure_thrust is None:
                 self._failure_thrust = float(np.sum(state.thrust))
             refs.max_thrust_fraction = ramp * self._failure_thrust / (self.robot.mass * 9.81) + 1e-3
-        refs.thrust_ref = np.array([[0.0, f[0]], [0.0, f[1]]]) + 0.5 * c.relief_thrust * np.array([[0.0, 1.0], [0.0, 1.0]])
+        push = 0.5 * self.push_force(f[0], f[1])  # N per fan, along the torso's x (level, heading yaw)
+        refs.thrust_ref = np.array([[push, f[0]], [push, f[1]]]) + 0.5 * c.relief_thrust * np.array([[0.0, 1.0], [0.0, 1.0]])
         if self.terrain.slope_deg != 0.0:
             refs.contact_rotation = {side: self.terrain.normal_rotation(*state.foot[f"{side}_foot"]["position"][:2])
                                      for side in SIDES}

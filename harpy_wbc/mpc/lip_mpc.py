@@ -25,7 +25,11 @@ the horizon against the last foothold (come to rest over it); thrust effort; thr
 step ahead). **Constraints**: ``0 <= f <= 53 N``; ``|f_k - f_{k-1}| <= rate dt`` (the first sample against the
 thrust acting now, over one control period); each foothold
 reachable from the CoM where it lands (``|P_x - c_x| <= reach_x``, lateral offset on its own side within
-``[min_width, max_width]``); the feet keep pushing, ``f_L + f_R <= m g - f_min``.
+``[min_width, max_width]``); the feet keep pushing, ``f_L + f_R <= m g - f_min``; the collective within
+``[min_collective_fraction, max_collective_fraction] m g``; optionally (``lean_window``) the CoM's lead over its pivot,
+``x_k - p_k``, bounded at the end of every sample a planned foothold carries: on a slope the friction cone of the
+pendulum's foot force (see :class:`~harpy_wbc.locomotion.walker.Walker`). A plan that cannot meet the window is
+solved again without it (counted in ``lean_relaxed``).
 
 **Failure.** A solve that fails or runs past ``budget_s`` returns the extended capture point law's
 plan for that tick (step to ``xi - (p' - p)``, hold the thrust) and counts it in ``failures``.
@@ -69,6 +73,7 @@ class MpcConfig:
     control_dt: float = 0.01  # s: how often the plan is re-solved (bounds the first thrust change)
     min_normal_force: float = 5.0  # N, the feet keep at least this (no flight)
     max_collective_fraction: float = 1.0  # the fans may carry at most this fraction of the weight
+    min_collective_fraction: float = 0.0  # ... and at least this one (e.g. for the gimbals to push forward)
     budget_s: float = 0.01
 
     def __post_init__(self):
@@ -142,6 +147,7 @@ class LipMpc:
         self._z_prev: np.ndarray | None = None
         self.fan_max = np.full(2, lip.max_thrust)  # N per fan [left, right]: 0 for a fan known to have failed
         self.failures = 0
+        self.lean_relaxed = 0  # solves that dropped their lean window to be feasible
         self.last_plan: MpcPlan | None = None
 
     # ---------------------------------------------------------------------------------------------
@@ -185,7 +191,8 @@ class LipMpc:
         S = MX.sym("S", 2 * N, 2 * n)
         e0 = MX.sym("e0", 2 * N)
         z_bar = MX.sym("z_bar", nz)
-        v_ref = MX.sym("v_ref", 7)  # [vx, vy, lane y, capture offset b at the horizon end (x, y), max f_L, max f_R]
+        # [vx, vy, lane y, capture offset b at the horizon end (x, y), max f_L, max f_R, reach shift]
+        v_ref = MX.sym("v_ref", 8)
         f_now = MX.sym("f_now", 2)
         T_sel = MX.sym("T_sel", n, N)
         widths = MX.sym("widths", n)
@@ -194,7 +201,8 @@ class LipMpc:
         active = MX.sym("active", n)
         held = MX.sym("held", N)
         held_hi = MX.sym("held_hi", N)
-        params = [x0, S, e0, z_bar, v_ref, f_now, T_sel, widths, lat_lo, lat_hi, active, held, held_hi]
+        lean_lo, lean_hi = MX.sym("lean_lo", N), MX.sym("lean_hi", N)  # bounds of x_k - pivot_k (friction, m)
+        params = [x0, S, e0, z_bar, v_ref, f_now, T_sel, widths, lat_lo, lat_hi, active, held, held_hi, lean_lo, lean_hi]
 
         X_bar, J_piv, J_thr = lin_fun(x0, ca.mtimes(S, z_bar[:2 * n]) + e0, z_bar[2 * n:])
         J = ca.horzcat(ca.mtimes(J_piv, S), J_thr)  # d states / d z, 4N x nz
@@ -254,14 +262,16 @@ class LipMpc:
                         + 1e-8 * np.eye(nz))
         H = ca.mtimes(R.T, R) + H_const
         g = ca.mtimes(R.T, r0) - c.w_thrust_rate * ca.mtimes(Drate.T, rate_prev)
-        A = ca.vertcat(Drate, Tot, active * (Px - TJ_x), active * (Py - TJ_y))
-        a0 = ca.vertcat(-rate_prev, MX.zeros(N), -active * ca.mtimes(T_sel, a_x), -active * ca.mtimes(T_sel, a_y))
+        pivot_x = ca.horzcat(S[0:N, :], MX.zeros(N, 2 * N))  # d pivot_x / d z (the pivots are S z + e0)
+        A = ca.vertcat(Drate, Tot, active * (Px - TJ_x), active * (Py - TJ_y), J_x - pivot_x)
+        a0 = ca.vertcat(-rate_prev, MX.zeros(N), -active * ca.mtimes(T_sel, a_x), -active * ca.mtimes(T_sel, a_y),
+                        a_x - e0[0:N])
         # thrust rate per sample; the first sample's step is taken within one control period
         rate = np.full(N, c.thrust_rate * c.dt)
         rate[0] = c.thrust_rate * c.control_dt
         rate = ca.DM(np.concatenate([rate, rate]))
-        lba = ca.vertcat(-rate, held, -c.reach_x * active, lat_lo * active) - a0
-        uba = ca.vertcat(rate, held_hi, c.reach_x * active, lat_hi * active) - a0
+        lba = ca.vertcat(-rate, held, (-c.reach_x - v_ref[7]) * active, lat_lo * active, lean_lo) - a0
+        uba = ca.vertcat(rate, held_hi, (c.reach_x - v_ref[7]) * active, lat_hi * active, lean_hi) - a0
         lbx = ca.vertcat(-1e3 * ca.DM.ones(2 * n), ca.DM.zeros(2 * N))
         ubx = ca.vertcat(1e3 * ca.DM.ones(2 * n), v_ref[5] * ca.DM.ones(N), v_ref[6] * ca.DM.ones(N))
         opts = {"error_on_fail": False}
@@ -273,7 +283,7 @@ class LipMpc:
             opts["printLevel"] = "none"
         elif plugin == "proxqp":
             opts["proxqp"] = {"eps_abs": 1e-7}
-        n_cons = 2 * N + N + 2 * n
+        n_cons = 2 * N + N + 2 * n + N
         self.solver = ca.conic("lip_mpc", plugin, {"h": ca.Sparsity.dense(nz, nz), "a": ca.Sparsity.dense(n_cons, nz)}, opts)
         sol = self.solver(h=H, g=g, a=A, lba=lba, uba=uba, lbx=lbx, ubx=ubx, x0=z_bar)
         z = sol["x"]
@@ -290,21 +300,28 @@ class LipMpc:
         return np.where(t < t_remaining, 0, 1 + np.floor((t - t_remaining) / c.step_time)).astype(int)
 
     def solve(self, state, stance_foot, stance_side: str, t_remaining: float, velocity_ref=(0.0, 0.0),
-              thrust_now=(0.0, 0.0), lane: float | None = None, disturbance=(0.0, 0.0)) -> MpcPlan:
+              thrust_now=(0.0, 0.0), lane: float | None = None, disturbance=(0.0, 0.0), reach_shift: float = 0.0,
+              lean_window: tuple | None = None) -> MpcPlan:
         """Plan from ``state = [x, y, xdot, ydot]`` (m, m/s) with ``stance_foot`` (x, y) on ``stance_side``
         for another ``t_remaining`` seconds, to walk at ``velocity_ref`` (m/s); ``thrust_now`` (N) acts now;
         ``lane`` (m) is the lateral CoM position the ``w_lane`` cost pulls toward (None: where it is now);
         ``disturbance`` (m/s^2) is a horizontal acceleration the model does not explain, held over the horizon
-        (an observer's estimate makes the plan offset-free)."""
+        (an observer's estimate makes the plan offset-free); ``reach_shift`` (m) moves the footholds' reach window
+        ``[-reach_x, reach_x]`` about the CoM back by this much (footholds that are pivots ahead of the feet);
+        ``lean_window = (lo, hi)`` (m) bounds the CoM's lead over its pivot, ``x_k - p_k``, at the end of every sample
+        a future foothold carries: the friction cone of the pendulum's foot force (see the walker; None: free)."""
         t0 = time.perf_counter()
         if stance_side not in ("left", "right"):
             raise ParameterError(f"stance_side must be 'left' or 'right', got {stance_side!r}")
         state = np.asarray(state, float)
         thrust_now = np.clip(np.asarray(thrust_now, float), 0.0, self.lip.max_thrust)
         try:
-            plan = self._solve(state, np.asarray(stance_foot, float), stance_side, float(t_remaining),
-                               np.asarray(velocity_ref, float)[:2], state[1] if lane is None else lane,
-                               thrust_now, np.asarray(disturbance, float).reshape(2))
+            args = (state, np.asarray(stance_foot, float), stance_side, float(t_remaining), np.asarray(velocity_ref, float)[:2],
+                    state[1] if lane is None else lane, thrust_now, np.asarray(disturbance, float).reshape(2), float(reach_shift))
+            plan = self._solve(*args, lean_window)
+            if not plan.ok and lean_window is not None:  # the friction window cannot be met from here: plan without it
+                self.lean_relaxed += 1
+                plan = self._solve(*args, None)
             reason = plan.info.get("status", "")
         except (RuntimeError, ValueError, np.linalg.LinAlgError, ParameterError) as exc:
             plan, reason = None, f"{type(exc).__name__}: {exc}"
@@ -336,7 +353,7 @@ class LipMpc:
         return MpcPlan(footholds=target[None, :], thrust=np.tile(f, (self.N, 1)), com=np.tile(s[:2], (self.N, 1)),
                        com_velocity=np.tile(s[2:], (self.N, 1)), dcm=dcm, ok=False, info={"status": "fallback", "reason": reason})
 
-    def _solve(self, s0, p0, side, t_rem, v_ref, lane, f_now, disturbance) -> MpcPlan:
+    def _solve(self, s0, p0, side, t_rem, v_ref, lane, f_now, disturbance, reach_shift=0.0, lean_window=None) -> MpcPlan:
         c, lip, N, n, nz = self.cfg, self.lip, self.N, self.n, self.nz
         sched = self.schedule(t_rem)
         # the terminal capture cost asks for the steady gait's capture offset, not for a stop: walking at v with
@@ -346,7 +363,7 @@ class LipMpc:
         last_start = t_rem + (max(int(sched.max()), 1) - 1) * c.step_time if sched.max() > 0 else -t_rem
         tau = min(max(N * c.dt - last_start, 0.0), c.step_time) if sched.max() > 0 else N * c.dt
         b = v_ref * c.step_time / math.expm1(w0 * c.step_time) * math.exp(w0 * tau)
-        v_ref = np.concatenate([v_ref, [lane], b, self.fan_max])
+        v_ref = np.concatenate([v_ref, [lane], b, self.fan_max, [reach_shift]])
         S = np.zeros((2 * N, 2 * n))
         e0 = np.zeros(2 * N)
         k = np.arange(N)
@@ -390,9 +407,16 @@ class LipMpc:
             held = np.minimum(z_bar[2 * n:2 * n + N] + z_bar[2 * n + N:], top)
             held_hi = held
         else:
-            held, held_hi = np.zeros(N), np.full(N, top)
+            floor = min(c.min_collective_fraction * lip.mass * lip.g, top, float(self.fan_max.sum()))
+            # reachable from the thrust acting now within the rate limit (two fans), else the QP is infeasible
+            reach = float(f_now.sum()) + 0.9 * 2 * c.thrust_rate * (c.control_dt + c.dt * np.arange(N))
+            held, held_hi = np.minimum(floor, reach), np.full(N, top)
+        lean_lo, lean_hi = np.full(N, -1e3), np.full(N, 1e3)
+        if lean_window is not None:  # the present stance foot's samples are what they are: only the footholds' are bounded
+            lean_lo[carried], lean_hi[carried] = lean_window
         t0 = time.perf_counter()
-        z, viol, X = self._function(np.concatenate([s0, disturbance]), S, e0, z_bar, v_ref, f_now, T_sel, widths, lat_lo, lat_hi, active, held, held_hi)
+        z, viol, X = self._function(np.concatenate([s0, disturbance]), S, e0, z_bar, v_ref, f_now, T_sel, widths, lat_lo,
+                                    lat_hi, active, held, held_hi, lean_lo, lean_hi)
         qp_us = (time.perf_counter() - t0) * 1e6
         z = np.array(z.nonzeros())
         viol = float(viol) if np.all(np.isfinite(z)) else math.inf

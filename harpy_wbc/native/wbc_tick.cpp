@@ -536,6 +536,11 @@ struct Builder {
       H(t0i + 2, t0i + 2) += wh;
       H(t0i, t0i + 2) += wh;
       H(t0i + 2, t0i) += wh;
+      if (r[R_HAS_THRUST_REF] > 0.5) {  // toward the plan's net horizontal force
+        const double net = r[R_THRUST_REF] + r[R_THRUST_REF + 2];
+        g[t0i] -= wh * net;
+        g[t0i + 2] -= wh * net;
+      }
     }
     return row;
   }

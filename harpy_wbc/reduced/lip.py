@@ -2,20 +2,23 @@ r"""The thruster-augmented 3D linear inverted pendulum (thesis ch. 5, with its "
 
 CoM ``c = (x, y)`` at constant height ``z_c`` above the stance foot ``p``; fans ``f_L, f_R`` push along the
 body's vertical (small tilts), at lateral arm ``d`` from the CoM; a pitch gimbal adds a horizontal force
-``F_x``:
+``F_x`` at the fans' height ``h`` above the CoM:
 
 .. math::
     g_{eff} = g - (f_L + f_R)/m, \qquad \omega^2 = g_{eff} / z_c,
 
-    \ddot x = \omega^2 (x - p_x) + F_x / m + \tau_p / (m z_c), \quad \tau_p = -(f_L + f_R)\, e, \qquad
+    \ddot x = \omega^2 (x - p_x) + F_x / m + \tau_p / (m z_c), \quad \tau_p = -(f_L + f_R)\, e + F_x h, \qquad
     \ddot y = \omega^2 (y - p_y) - \tau_r / (m z_c), \quad \tau_r = (f_L - f_R)\, d.
 
 With zero thrust this is exactly the thesis's LIP, :math:`\ddot x = (g/z_c) x`. Thrust acts like a
 buoyancy (lower :math:`g_{eff}`, slower pendulum) and like a shift of the pivot: the lateral equation is
 :math:`\ddot y = \omega^2 (y - p'_y)` with :math:`p'_y = p_y + \tau_r / (m g_{eff})`, and
-:math:`p'_x = p_x - F_x z_c / (m g_{eff}) + (f_L + f_R)\, e / (m g_{eff})`, where :math:`e` is the fans'
+:math:`p'_x = p_x - F_x (z_c + h) / (m g_{eff}) + (f_L + f_R)\, e / (m g_{eff})`, where :math:`e` is the fans'
 longitudinal offset from the CoM (Harpy's fans sit 2.5 cm behind it: their lift pitches the body nose
-down, which a point foot turns into a forward push unless the planner knows it).
+down, which a point foot turns into a forward push unless the planner knows it). The pitch moments
+:math:`\tau_p` come from the point foot's force not passing through the CoM (the torso held level, no
+ankle torque): a forward push ``F_x`` of the fans 19 cm above the CoM asks the foot to push back by the
+same moment, so the pivot moves back by the fans' whole height above the foot, :math:`z_c + h`.
 
 **Extended capture point.** :math:`\xi = c + \dot c / \omega` (with :math:`g_{eff}`); the pendulum comes to
 rest over the effective pivot when :math:`p' = \xi`, so with constant thrust the foot goes to
@@ -43,6 +46,7 @@ class ThrusterLip:
     z_c: float
     arm: float  # lateral arm d of each fan from the CoM (m)
     fan_x: float = 0.0  # longitudinal offset e of the fans from the CoM (m, + forward)
+    fan_height: float = 0.0  # height h of the fans above the CoM (m): the moment arm of their horizontal force
     g: float = GRAVITY
     max_thrust: float = 53.0
 
@@ -61,9 +65,11 @@ class ThrusterLip:
         com = pin.centerOfMass(robot.model, robot.model.createData(), q)
         arm = float(np.mean([abs(robot.frame_position(q, f)[1]) for f in THRUSTER_FRAMES]))
         fan_x = float(np.mean([robot.frame_position(q, f)[0] for f in THRUSTER_FRAMES]) - com[0])
+        fan_height = float(np.mean([robot.frame_position(q, f)[2] for f in THRUSTER_FRAMES]) - com[2])
         if z_c is None:
             z_c = float(com[2])
-        return cls(mass=robot.mass, z_c=z_c, arm=arm, fan_x=fan_x, max_thrust=robot.params.thruster.max_thrust)
+        return cls(mass=robot.mass, z_c=z_c, arm=arm, fan_x=fan_x, fan_height=fan_height,
+                   max_thrust=robot.params.thruster.max_thrust)
 
     def g_eff(self, f_left: float = 0.0, f_right: float = 0.0) -> float:
         """Effective gravity ``g - (f_L + f_R) / m`` (m/s^2); must stay positive (the feet keep pushing)."""
@@ -80,7 +86,7 @@ class ThrusterLip:
         g_eff = self.g_eff(f_left, f_right)
         tau_r = (f_left - f_right) * self.arm
         shift_x = (f_left + f_right) * self.fan_x / (self.mass * g_eff)
-        return np.array([shift_x - f_x * self.z_c / (self.mass * g_eff), tau_r / (self.mass * g_eff)])
+        return np.array([shift_x - f_x * (self.z_c + self.fan_height) / (self.mass * g_eff), tau_r / (self.mass * g_eff)])
 
     def acceleration(self, c, foot, f_left: float = 0.0, f_right: float = 0.0, f_x: float = 0.0) -> np.ndarray:
         """CoM acceleration (m/s^2) for CoM ``c`` and foot ``foot`` (x, y in m)."""

@@ -17,7 +17,7 @@ from typing import Callable
 import numpy as np
 
 from harpy_wbc.governor.erg import ComGovernor
-from harpy_wbc.locomotion.walker import Walker, WalkerConfig
+from harpy_wbc.locomotion.walker import Walker, WalkerConfig, push_collective_fraction
 from harpy_wbc.model.robot import load_harpy
 from harpy_wbc.scenarios.base import Key, Scenario, ScenarioSetup
 from harpy_wbc.sim.imu import ImuNoise
@@ -289,20 +289,36 @@ THRUSTER_FAILURE = Scenario(
 SLOPE_START_X = 0.6
 
 
+def fan_push_angle(slope_deg: float, margin_deg: float, friction: float, friction_margin: float) -> float:
+    """How far (rad) the fans must lean the feet's force back from the vertical on a slope of ``slope_deg``: the
+    slope turns a vertical force ``slope_deg`` from the ground's normal, the QP's friction pyramid allows
+    ``atan(mu (1 - margin) / sqrt 2)``, and the force is kept ``margin_deg`` inside it; 0 where friction suffices."""
+    pyramid = math.degrees(math.atan(friction * (1.0 - friction_margin) / math.sqrt(2.0)))
+    return math.radians(max(0.0, slope_deg - pyramid + margin_deg))
+
+
 def build_slope(params: dict, seed: int) -> ScenarioSetup:
     angle = math.radians(params["slope_deg"])
+    robot = load_harpy()
+    margin = WbcConfig().friction_margin
+    push = fan_push_angle(params["slope_deg"], params["push_margin_deg"], robot.params.contact.friction, margin)
+    pyramid = robot.params.contact.friction * (1.0 - margin) / math.sqrt(2.0)  # the QP's inscribed friction pyramid
+    # the fans lift at least what their gimbals need to push that far (and a little more room to plan in)
+    share = max(params["thrust_share"], push_collective_fraction(push, robot.params.thruster.gimbal_range) + 0.05) if push else params["thrust_share"]
 
     def extra(log, walk, controller) -> dict:
         x = log.q[:, 0]
         along = max(float(x.max()) - SLOPE_START_X, 0.0) / math.cos(angle)
-        return {"slope_deg": params["slope_deg"], "distance_along_slope_m": round(along, 4)}
+        return {"slope_deg": params["slope_deg"], "distance_along_slope_m": round(along, 4),
+                "fan_push_deg": round(math.degrees(walk.peak_push_angle), 2), "thrust_share_used": round(share, 3)}
 
     def success(log, m) -> bool:
         return (not m["fell"]) and m["distance_along_slope_m"] >= 2.0
 
     return walking_setup(params, seed, terrain=Terrain(slope_deg=params["slope_deg"], slope_start_x=SLOPE_START_X),
-                         walker={"speed": params["speed"]}, thrust_share=params["thrust_share"], success=success,
-                         extra=extra, net_horizontal_weight=params["net_horizontal_weight"])
+                         walker={"speed": params["speed"], "plan_friction": pyramid, "push_margin": math.radians(params["push_margin_deg"])},
+                         thrust_share=share,
+                         success=success, extra=extra, net_horizontal_weight=params["net_horizontal_weight"])
 
 
 SLOPE = Scenario(
@@ -311,9 +327,12 @@ SLOPE = Scenario(
     keys=(
         Key("slope_deg", 15.0, "the slope's angle (deg, uphill along +x from x = 0.6 m)", 0.0, 50.0),
         Key("speed", 0.3, "commanded walking speed (m/s)", 0.0, 1.0),
-        Key("thrust_share", 0.5, "the MPC's fans may carry at most this fraction of the weight", 0.0, 0.9),
-        Key("net_horizontal_weight", 10.0, "the QP's penalty on the fans' net push along the ground (0: the gimbals "
-            "may push uphill)", 0.0, 1000.0),
+        Key("thrust_share", 0.5, "the MPC's fans may carry at most this fraction of the weight (raised where the uphill "
+            "push needs more lift: see thrust_share_used in the metrics)", 0.0, 0.9),
+        Key("net_horizontal_weight", 10.0, "the QP's penalty on the fans' net horizontal force away from the plan's "
+            "(0: the gimbals free)", 0.0, 1000.0),
+        Key("push_margin_deg", 8.0, "the feet's force is kept this far inside the friction pyramid's angle; the fans "
+            "push uphill for the rest (see fan_push_deg in the metrics)", 0.0, 20.0),
     ),
     build=build_slope,
     duration=14.0,

@@ -91,7 +91,7 @@ def run_setup(setup: ScenarioSetup, scenario: str, params: dict, duration: float
             foot_pos=plant.foot_positions(),
             foot_force=[measurement.foot_forces["left"], measurement.foot_forces["right"]],
             other_contact=float(other),
-            thrust=measurement.thrust, thrust_cmd=command.thrust,
+            thrust=measurement.thrust, thrust_cmd=command.thrust, gimbal_cmd=getattr(command, "gimbal", (np.nan, np.nan)),
             joint_cmd=command.joint_position if plant.config.drive_mode == "position" else command.joint_torque,
             joint_q=plant.actuated_positions(), joint_torque=plant.joint_torques(), joint_vel=plant.joint_velocities(),
             imu_rpy=measurement.imu_rpy, imu_true_rpy=rpy,

@@ -589,12 +589,16 @@ class WbcBuilder:
             g[20:24] -= wt * np.asarray(refs.thrust_ref, dtype=float).reshape(4)
         wh = w.get("thrust_net_horizontal", 0.0)
         if wh > 0 and active:
-            # with a foot down, the fans' net horizontal force (t_x,L + t_x,R)^2 is penalised: the gimbals may
-            # turn the body (opposite tilts, yaw) but not push it along, which the LIP planner does not model
+            # with a foot down, the fans' net horizontal force (t_x,L + t_x,R - planned)^2 is penalised: the gimbals
+            # may turn the body (opposite tilts, yaw) but not push it along more than the LIP planner knows
             H[20, 20] += wh
             H[22, 22] += wh
             H[20, 22] += wh
             H[22, 20] += wh
+            if refs.thrust_ref is not None:  # ... toward the plan's net horizontal force (a planned push)
+                net = float(np.asarray(refs.thrust_ref, dtype=float).reshape(4)[[0, 2]].sum())
+                g[20] -= wh * net
+                g[22] -= wh * net
         tasks, expected = self._tasks_for(self._task_key(refs, active))
         if r != expected:
             raise RuntimeError(f"the builder wrote {r} task rows, its task map has {expected}")
