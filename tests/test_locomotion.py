@@ -74,6 +74,26 @@ def test_mpc_keeps_the_com_lead_over_its_pivots_within_the_lean_window():
     assert leads[(-0.5, 0.04)].max() <= 0.04 + 1e-6
 
 
+def test_mpc_terminal_target_keeps_the_lateral_gait_going():
+    """Stepping in place, the pendulum sways between feet +/- w; on that orbit the capture point lands
+    2 w / (e^{wT} + 1) inside each new foot. Started on the orbit, a plan with that terminal target keeps the CoM
+    on its path; one asking for the capture point on the last foot brings the CoM to rest over it."""
+    import math
+
+    lip = ThrusterLip(mass=4.0, z_c=0.5, arm=0.26)
+    step, width = 0.25, 0.1
+    w = lip.omega()
+    inside = 2 * width / (math.exp(w * step) + 1)
+    end = {}
+    for flag in (True, False):
+        mpc = LipMpc(lip, MpcConfig(form="nonlinear", step_time=step, max_collective_fraction=0.0, nominal_width=width,
+                                    min_width=0.04, max_width=0.2, lateral_gait_offset=flag, w_velocity_lateral=0.0))
+        plan = mpc.solve([0.0, 0.0, 0.0, w * (width - inside)], [0.0, width], "left", step, lane=0.0)
+        assert plan.ok, plan.info
+        end[flag] = abs(plan.com[-1, 1])
+    assert end[True] < 0.04 < 0.06 < end[False], end
+
+
 def test_mpc_disturbance_is_a_pivot_shift():
     """A constant disturbance acceleration d in the MPC's rollout equals moving every pivot by -d / omega^2."""
     lip = ThrusterLip(mass=4.0, z_c=0.5, arm=0.26)
@@ -140,6 +160,42 @@ def test_push_with_the_fans_is_recovered():
     m = scenarios.run("push", {"impulse_ns": 4.0, "push_time": 2.0}, duration=4.5).metrics
     _check_common(m)
     assert m["recovered"] and m["success"], m
+
+
+def test_the_legs_alone_recover_a_sideways_push():
+    """Legs-only stepping (no thrust at all, the capture point's steps) catches a 1 N s push to the left, judged
+    from MuJoCo's state over the last second."""
+    m = scenarios.run("push", {"impulse_ns": 1.0, "direction_deg": 90.0, "thrusters": False, "push_time": 2.0},
+                      duration=5.0).metrics
+    _check_common(m)
+    assert m["thrust_energy_j"] == 0.0
+    assert m["recovered"] and m["success"], m
+
+
+def test_the_disturbance_observer_does_not_learn_an_impulse():
+    """A 1 N s push is a 0.25 m/s velocity step in one tick: a lasting-force observer would read 125 m/s^2 for a
+    tick; the walker's estimate must not move, while a small steady residual is still learnt."""
+    from harpy_wbc.locomotion.walker import Walker
+    from harpy_wbc.model.robot import load_harpy
+    from harpy_wbc.wbc.state import RobotState
+
+    robot = load_harpy()
+    state = RobotState(robot, native=False)
+    v = np.zeros(robot.model.nv)
+    state.update(robot.q_neutral, v)
+    walker = Walker(robot, WalkerConfig(observer_time=0.3))
+    walker._setup(state)
+    thrust = np.zeros(2)
+    walker._observe(0.0, state, thrust)
+    v[0] = 0.25  # the push
+    state.update(robot.q_neutral, v)
+    walker._observe(0.002, state, thrust)
+    assert np.all(np.abs(walker.disturbance) < 1e-9)
+    model = walker.lip.acceleration(state.com[:2], state.foot[f"{walker.stance}_foot"]["position"][:2])
+    v[0] += (model[0] + 1.0) * 0.002  # then 1 m/s^2 more than the pendulum explains, for one tick
+    state.update(robot.q_neutral, v)
+    walker._observe(0.004, state, thrust)
+    assert walker.disturbance[0] == pytest.approx(1.0 * 0.002 / 0.3, rel=0.05)
 
 
 def test_lunar_walk_feels_a_sixth_of_gravity():

@@ -22,7 +22,10 @@ Each tick :class:`Walker` turns the measured state into :class:`~harpy_wbc.wbc.p
 * **Disturbance observer.** What the LIP does not explain (a double support, the CoM's bobbing, the
   legs' swing, a slope's pull) shows as :math:`d = \ddot c_{measured} - \omega^2 (c - p')`; its low-pass
   estimate (``observer_time``) goes to the MPC as a constant acceleration over the horizon, which makes
-  the plan offset-free (without it the robot drifts about 0.1 m/s from the commanded speed).
+  the plan offset-free (without it the robot drifts about 0.1 m/s from the commanded speed). A one-tick
+  residual above ``observer_impulse`` (30 m/s^2, a 6 cm/s velocity step in 2 ms) is an impulse, a push or an
+  impact: the plan starts from the velocity it left, and it is not learnt as a lasting force (a 1 N s push
+  reads as 125 m/s^2 for one tick; learnt, it made the MPC step for a force that was gone).
 * **Speed integral.** The speed handed to the MPC is the command plus
   :math:`k_i \int (v_{cmd} - v)\, dt` (bounded by ``max_speed_bias``): the loop's own offset (about 30 %
   short at 0.5 m/s without it, from the landing impacts the LIP does not model) is integrated out, as a
@@ -117,6 +120,7 @@ class WalkerConfig:
     speed_integral_gain: float = 0.5  # 1/s: the speed handed to the MPC integrates the speed error
     max_speed_bias: float = 0.4  # m/s, the integral's bound
     observer_time: float = 0.3  # s, time constant of the disturbance observer (0: off)
+    observer_impulse: float = 30.0  # m/s^2: a one-tick residual above this is an impulse (a push, an impact), not a force
     plan_friction: float | None = None  # the feet's friction coefficient the MPC bounds the pendulum with (None: not)
     push_margin: float | None = None  # rad: with plan_friction, the fans push forward on steep ground (module doc)
     push_rate: float = 0.2  # rad/s: how fast the push angle follows the ground
@@ -341,6 +345,8 @@ class Walker:
         if dt <= 0:
             return
         residual = (velocity - previous[1]) / dt - previous[2]
+        if float(np.linalg.norm(residual)) > c.observer_impulse:  # a velocity step: the plan starts from it, no force to learn
+            return
         self.disturbance += min(dt / c.observer_time, 1.0) * (residual - self.disturbance)
         np.clip(self.disturbance, -3.0, 3.0, out=self.disturbance)
 

@@ -20,7 +20,9 @@ function ``rollout(x0, pivots, thrust)`` with its Jacobians.
   one QP per tick, linearized at the previous (shifted) solution, warm-started.
 
 **Costs** (least squares): CoM velocity against the command; the extended capture point at the end of
-the horizon against the last foothold (come to rest over it); thrust effort; thrust smoothness
+the horizon against where the steady gait has it relative to the last foothold (sagittally ahead by the
+speed's offset, laterally inside the foot by the alternating steps' ``2 w / (e^{wT} + 1)``, both grown over the
+time the foothold has carried the pendulum; a capture point on the foothold would be a stop); thrust effort; thrust smoothness
 (including against the thrust acting now); footholds against the nominal ones (under the hip, half a
 step ahead). **Constraints**: ``0 <= f <= 53 N``; ``|f_k - f_{k-1}| <= rate dt`` (the first sample against the
 thrust acting now, over one control period); each foothold
@@ -60,6 +62,7 @@ class MpcConfig:
     form: str = "qp"
     plugin: str = "daqp"
     w_velocity: float = 1.0
+    w_velocity_lateral: float | None = None  # the lateral velocity's weight (None: w_velocity)
     w_capture: float = 50.0
     w_thrust: float = 1e-3
     w_thrust_rate: float = 1e-3
@@ -75,6 +78,7 @@ class MpcConfig:
     max_collective_fraction: float = 1.0  # the fans may carry at most this fraction of the weight
     min_collective_fraction: float = 0.0  # ... and at least this one (e.g. for the gimbals to push forward)
     budget_s: float = 0.01
+    lateral_gait_offset: bool = True  # the terminal capture target is the steady lateral gait's, not a stop
 
     def __post_init__(self):
         if self.form not in ("qp", "nonlinear"):
@@ -239,9 +243,10 @@ class LipMpc:
         TJ_x, TJ_y = ca.mtimes(T_sel, J_x), ca.mtimes(T_sel, J_y)  # n x nz: the CoM where each foothold lands
         sw = {k: math.sqrt(getattr(c, k)) for k in ("w_velocity", "w_capture", "w_thrust", "w_thrust_rate", "w_foothold",
                                                  "w_lane")}
+        sw["w_velocity_lateral"] = sw["w_velocity"] if c.w_velocity_lateral is None else math.sqrt(c.w_velocity_lateral)
         R = ca.vertcat(
             sw["w_velocity"] * J_vx,
-            sw["w_velocity"] * J_vy,
+            sw["w_velocity_lateral"] * J_vy,
             sw["w_capture"] * (J_cx - ca.mtimes(sel_last, Px)),
             sw["w_capture"] * (J_cy - ca.mtimes(sel_last, Py)),
             sw["w_foothold"] * (Px - TJ_x),
@@ -250,7 +255,7 @@ class LipMpc:
         )
         r0 = ca.vertcat(
             sw["w_velocity"] * (a_vx - v_ref[0]),
-            sw["w_velocity"] * (a_vy - v_ref[1]),
+            sw["w_velocity_lateral"] * (a_vy - v_ref[1]),
             sw["w_capture"] * (a_x[N - 1] + a_vx[N - 1] / w_end - v_ref[3]),
             sw["w_capture"] * (a_y[N - 1] + a_vy[N - 1] / w_end - v_ref[4]),
             sw["w_foothold"] * (-ca.mtimes(T_sel, a_x) - 0.5 * c.step_time * v_ref[0]),
@@ -363,6 +368,13 @@ class LipMpc:
         last_start = t_rem + (max(int(sched.max()), 1) - 1) * c.step_time if sched.max() > 0 else -t_rem
         tau = min(max(N * c.dt - last_start, 0.0), c.step_time) if sched.max() > 0 else N * c.dt
         b = v_ref * c.step_time / math.expm1(w0 * c.step_time) * math.exp(w0 * tau)
+        if c.lateral_gait_offset:
+            # laterally the steady gait alternates its feet +/- w about the CoM's path: the capture point lands
+            # 2 w / (e^{wT} + 1) inside each new stance foot (toward the other foot) and grows from there
+            n_last = int(sched.max())
+            last_side = side if n_last == 0 or (n_last - 1) % 2 == 1 else ("right" if side == "left" else "left")
+            inward = -1.0 if last_side == "left" else 1.0
+            b = b + np.array([0.0, inward * 2.0 * c.nominal_width / (math.exp(w0 * c.step_time) + 1.0) * math.exp(w0 * tau)])
         v_ref = np.concatenate([v_ref, [lane], b, self.fan_max, [reach_shift]])
         S = np.zeros((2 * N, 2 * n))
         e0 = np.zeros(2 * N)

@@ -30,8 +30,10 @@ GRAVITY = 9.81
 START_TIME = 0.5  # s: the robot stands (and shifts its weight) before its first step
 # without fans the lateral sway must be caught by the feet alone: narrower, slower steps (measured: with the
 # default 0.25 s swings the legs alone fall within 6 s in place; with these they step in place for 10 s)
-LEGS_ONLY_GAIT = {"swing_time": 0.3, "double_support_time": 0.1, "step_width": 0.07, "double_support_gain": 5.0,
-                  "freeze_time": 0.08, "approach_height": 0.0}  # (the vertical approach: falls at 2.9 s in place)
+# the legs alone: quick steps (w T = 1.1 for the bare pendulum, where 0.3 + 0.1 s gave 1.8: each step's error grew
+# 6-fold), the walks' width, the 80 ms foothold freeze (see docs/scenarios/push.md for the sweep)
+LEGS_ONLY_GAIT = {"swing_time": 0.22, "double_support_time": 0.03, "step_width": 0.10, "double_support_gain": 5.0,
+                  "freeze_time": 0.08, "approach_height": 0.0}
 
 
 class StandPhaseGovernor:

@@ -1,0 +1,57 @@
+#!/usr/bin/env python3
+"""Push recovery, fans and legs against legs alone, over directions and gait phases (issue 6's push ratio).
+
+    .venv/bin/python benchmarks/push_ratio.py            # 64 runs of about 4 s, about 2 min on 2 cores
+
+For each impulse, the share of (direction, push time) cases recovered, with the fans and with the legs
+alone; then the largest impulse recovered in every case and in most cases (at least 3 of 4), and their ratio.
+"""
+
+from __future__ import annotations
+
+import argparse
+from concurrent.futures import ProcessPoolExecutor
+
+from harpy_wbc import scenarios
+
+DIRECTIONS = (0.0, 90.0, 180.0, -90.0)
+PUSH_TIMES = (3.0, 3.15)  # s: two phases of the 0.25-0.3 s steps
+IMPULSES = {True: (1.0, 2.0, 3.0, 4.0, 6.0), False: (0.5, 1.0, 2.0, 3.0)}
+
+
+def _run(job):
+    fans, impulse, direction, push_time = job
+    m = scenarios.run("push", {"impulse_ns": impulse, "thrusters": fans, "direction_deg": direction,
+                               "push_time": push_time}, duration=push_time + 4.0).metrics
+    return fans, impulse, direction, push_time, bool(m["recovered"])
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--workers", type=int, default=2)
+    args = parser.parse_args()
+    jobs = [(f, i, d, t) for f in (True, False) for i in IMPULSES[f] for d in DIRECTIONS for t in PUSH_TIMES]
+    with ProcessPoolExecutor(args.workers) as pool:
+        results = list(pool.map(_run, jobs))
+    cases = len(DIRECTIONS) * len(PUSH_TIMES)
+    every, most = {}, {}
+    for fans in (True, False):
+        label = "fans and legs" if fans else "legs alone"
+        every[fans] = most[fans] = 0.0
+        for impulse in IMPULSES[fans]:
+            ok = [r for r in results if r[0] == fans and r[1] == impulse and r[4]]
+            failed = [f"{d:+.0f} deg at {t} s" for f_, i, d, t, rec in results if f_ == fans and i == impulse and not rec]
+            print(f"{label:14s} {impulse:4.1f} N s: {len(ok)}/{cases} recovered" + (f"  (not: {', '.join(failed)})" if failed else ""))
+            if len(ok) == cases and every[fans] == impulse - 0.0 or (len(ok) == cases and all(
+                    sum(r[4] for r in results if r[0] == fans and r[1] == j) == cases for j in IMPULSES[fans] if j < impulse)):
+                every[fans] = max(every[fans], impulse)
+            if len(ok) >= 0.75 * cases and all(sum(r[4] for r in results if r[0] == fans and r[1] == j) >= 0.75 * cases
+                                               for j in IMPULSES[fans] if j < impulse):
+                most[fans] = max(most[fans], impulse)
+    for name, table in (("in every case", every), ("in at least 3 of 4 cases", most)):
+        ratio = table[True] / table[False] if table[False] > 0 else float("inf")
+        print(f"largest impulse recovered {name}: fans {table[True]} N s, legs alone {table[False]} N s, ratio {ratio:.1f}")
+
+
+if __name__ == "__main__":
+    main()

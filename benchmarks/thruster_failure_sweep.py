@@ -1,0 +1,47 @@
+#!/usr/bin/env python3
+"""Thruster failure at many gait phases: which failure times, sides and reactions the robot survives.
+
+    .venv/bin/python benchmarks/thruster_failure_sweep.py            # 28 runs of 10 s, about 1 min on 2 cores
+
+Prints one row per (reaction, fan): for each failure time "ok" or how long after the failure it fell.
+"""
+
+from __future__ import annotations
+
+import argparse
+from concurrent.futures import ProcessPoolExecutor
+
+from harpy_wbc import scenarios
+
+TIMES = (2.0, 2.5, 3.0, 3.5, 4.0, 4.5, 5.0)
+
+
+def _run(job):
+    reaction, fan, t = job
+    m = scenarios.run("thruster-failure", {"fail": fan, "fail_time": t, "reaction": reaction}, duration=10.0).metrics
+    return reaction, fan, t, m["fall_time_s"], m.get("distance_after_failure_m")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--workers", type=int, default=2)
+    args = parser.parse_args()
+    jobs = [(r, f, t) for r in ("stand", "legs") for f in ("left", "right") for t in TIMES]
+    with ProcessPoolExecutor(args.workers) as pool:
+        results = list(pool.map(_run, jobs))
+    print("| reaction, fan | " + " | ".join(f"{t} s" for t in TIMES) + " |")
+    print("|---" * (len(TIMES) + 1) + "|")
+    survived = 0
+    for reaction in ("stand", "legs"):
+        for fan in ("left", "right"):
+            cells = []
+            for r, f, t, fall, dist in results:
+                if (r, f) == (reaction, fan):
+                    survived += fall is None
+                    cells.append("ok" if fall is None else f"{fall - t:.1f} s")
+            print(f"| {reaction}, {fan} | " + " | ".join(cells) + " |")
+    print(f"survived: {survived} of {len(jobs)}")
+
+
+if __name__ == "__main__":
+    main()
