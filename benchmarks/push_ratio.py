@@ -38,16 +38,18 @@ def main() -> None:
     for fans in (True, False):
         label = "fans and legs" if fans else "legs alone"
         every[fans] = most[fans] = 0.0
+        all_so_far = most_so_far = True  # every smaller impulse met the bar too
         for impulse in IMPULSES[fans]:
-            ok = [r for r in results if r[0] == fans and r[1] == impulse and r[4]]
-            failed = [f"{d:+.0f} deg at {t} s" for f_, i, d, t, rec in results if f_ == fans and i == impulse and not rec]
-            print(f"{label:14s} {impulse:4.1f} N s: {len(ok)}/{cases} recovered" + (f"  (not: {', '.join(failed)})" if failed else ""))
-            if len(ok) == cases and every[fans] == impulse - 0.0 or (len(ok) == cases and all(
-                    sum(r[4] for r in results if r[0] == fans and r[1] == j) == cases for j in IMPULSES[fans] if j < impulse)):
-                every[fans] = max(every[fans], impulse)
-            if len(ok) >= 0.75 * cases and all(sum(r[4] for r in results if r[0] == fans and r[1] == j) >= 0.75 * cases
-                                               for j in IMPULSES[fans] if j < impulse):
-                most[fans] = max(most[fans], impulse)
+            rows = [r for r in results if r[0] == fans and r[1] == impulse]
+            ok = sum(r[4] for r in rows)
+            failed = [f"{d:+.0f} deg at {t} s" for _, _, d, t, recovered in rows if not recovered]
+            print(f"{label:14s} {impulse:4.1f} N s: {ok}/{cases} recovered" + (f"  (not: {', '.join(failed)})" if failed else ""))
+            all_so_far = all_so_far and ok == cases
+            most_so_far = most_so_far and ok >= 0.75 * cases
+            if all_so_far:
+                every[fans] = impulse
+            if most_so_far:
+                most[fans] = impulse
     for name, table in (("in every case", every), ("in at least 3 of 4 cases", most)):
         ratio = table[True] / table[False] if table[False] > 0 else float("inf")
         print(f"largest impulse recovered {name}: fans {table[True]} N s, legs alone {table[False]} N s, ratio {ratio:.1f}")

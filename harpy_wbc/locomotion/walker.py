@@ -123,7 +123,7 @@ class WalkerConfig:
     observer_impulse: float = 30.0  # m/s^2: a one-tick residual above this is an impulse (a push, an impact), not a force
     plan_friction: float | None = None  # the feet's friction coefficient the MPC bounds the pendulum with (None: not)
     push_margin: float | None = None  # rad: with plan_friction, the fans push forward on steep ground (module doc)
-    push_rate: float = 0.2  # rad/s: how fast the push angle follows the ground
+    push_rate: float = 0.6  # rad/s: how fast the push angle follows the ground (0.2: 30 deg climbs 3.3 m in 14 s, 0.6: 3.9 m)
     friction_lookahead: float = 0.3  # m: the MPC's friction bound takes the ground's slope this far ahead of the CoM
 
     def __post_init__(self):
