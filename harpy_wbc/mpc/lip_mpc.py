@@ -334,13 +334,14 @@ class LipMpc:
         if plan is None or not plan.ok or elapsed > self.cfg.budget_s:
             self.failures += 1
             self._z_prev = None
-            plan = self.fallback(state, stance_foot, stance_side, t_remaining, thrust_now,
+            plan = self.fallback(state, stance_foot, stance_side, t_remaining, thrust_now, reach_shift=float(reach_shift),
                                  reason=reason if plan is None or not plan.ok else f"over budget: {elapsed * 1e3:.1f} ms")
         plan.solve_us = elapsed * 1e6
         self.last_plan = plan
         return plan
 
-    def fallback(self, state, stance_foot, stance_side, t_remaining, thrust_now, reason: str = "") -> MpcPlan:
+    def fallback(self, state, stance_foot, stance_side, t_remaining, thrust_now, reason: str = "",
+                 reach_shift: float = 0.0) -> MpcPlan:
         """The extended capture point law: step to ``xi - (p' - p)`` with the present thrust held."""
         lip, c = self.lip, self.cfg
         s = np.asarray(state, float)
@@ -354,7 +355,7 @@ class LipMpc:
             dcm = lip.capture_point(s[:2], s[2:])
         swing_sign = -1.0 if stance_side == "left" else 1.0  # the swing foot is on the other side
         target[1] = s[1] + swing_sign * min(max(swing_sign * (target[1] - s[1]), c.min_width), c.max_width)
-        target[0] = min(max(target[0], s[0] - c.reach_x), s[0] + c.reach_x)
+        target[0] = min(max(target[0], s[0] - c.reach_x - reach_shift), s[0] + c.reach_x - reach_shift)
         return MpcPlan(footholds=target[None, :], thrust=np.tile(f, (self.N, 1)), com=np.tile(s[:2], (self.N, 1)),
                        com_velocity=np.tile(s[2:], (self.N, 1)), dcm=dcm, ok=False, info={"status": "fallback", "reason": reason})
 
