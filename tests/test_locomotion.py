@@ -50,6 +50,25 @@ def test_a_forward_fan_push_moves_the_pivot_back_by_the_fans_height_above_the_fo
     np.testing.assert_allclose(rest - (-lip.pivot_shift(f, f)[0]), (z_c + h) * np.tan(phi))
 
 
+def test_the_uphill_push_keeps_the_feet_inside_the_pyramid_and_the_gimbals_inside_their_cone():
+    """On 30 deg with mu = 0.7 and the QP's 10 % margin the pyramid allows atan(0.445) = 24 deg: the push leans the
+    feet's force 14 deg back from the vertical, 16 deg from the normal, 8 deg inside; the lift that
+    push_collective_fraction asks for lets the gimbals (+/-0.5 rad) tilt that far with 30 % to spare."""
+    import math
+
+    from harpy_wbc.locomotion.walker import PUSH_COLLECTIVE_MARGIN, push_collective_fraction
+    from harpy_wbc.scenarios.locomotion import fan_push_angle
+
+    phi = fan_push_angle(30.0, 8.0, 0.7, 0.1)
+    pyramid = math.atan(0.7 * 0.9 / math.sqrt(2.0))
+    assert math.degrees(pyramid - (math.radians(30.0) - phi)) == pytest.approx(8.0)
+    assert fan_push_angle(15.0, 8.0, 0.7, 0.1) == 0.0  # friction alone suffices
+    share = push_collective_fraction(phi, 0.5)
+    lift = share / PUSH_COLLECTIVE_MARGIN  # of m g, without the margin
+    push = math.tan(phi) * (1.0 - lift)  # of m g: the feet's load times tan(phi)
+    assert push == pytest.approx(math.tan(0.5) * lift)  # exactly at the gimbals' stop without the margin
+
+
 def test_walker_rejects_a_push_without_friction():
     with pytest.raises(ParameterError, match="push_margin"):
         WalkerConfig(push_margin=0.1)
