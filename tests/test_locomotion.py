@@ -56,13 +56,15 @@ def test_the_uphill_push_keeps_the_feet_inside_the_pyramid_and_the_gimbals_insid
     push_collective_fraction asks for lets the gimbals (+/-0.5 rad) tilt that far with 30 % to spare."""
     import math
 
-    from harpy_wbc.locomotion.walker import PUSH_COLLECTIVE_MARGIN, push_collective_fraction
-    from harpy_wbc.scenarios.locomotion import fan_push_angle
+    from harpy_wbc.locomotion.walker import PUSH_COLLECTIVE_MARGIN, push_angle, push_collective_fraction
+    from harpy_wbc.wbc.problem import inscribed_friction
 
-    phi = fan_push_angle(30.0, 8.0, 0.7, 0.1)
+    mu = inscribed_friction(0.7, 0.1)
+    assert mu == pytest.approx(0.7 * 0.9 / math.sqrt(2.0))
+    phi = push_angle(math.radians(30.0), mu, math.radians(8.0))
     pyramid = math.atan(0.7 * 0.9 / math.sqrt(2.0))
     assert math.degrees(pyramid - (math.radians(30.0) - phi)) == pytest.approx(8.0)
-    assert fan_push_angle(15.0, 8.0, 0.7, 0.1) == 0.0  # friction alone suffices
+    assert push_angle(math.radians(15.0), mu, math.radians(8.0)) == 0.0  # friction alone suffices
     share = push_collective_fraction(phi, 0.5)
     lift = share / PUSH_COLLECTIVE_MARGIN  # of m g, without the margin
     push = math.tan(phi) * (1.0 - lift)  # of m g: the feet's load times tan(phi)

@@ -77,6 +77,13 @@ _OTHER = {"left": "right", "right": "left"}
 PUSH_COLLECTIVE_MARGIN = 1.3  # the gimbal cone is met by chords, and the fans lag: keep this much more lift
 
 
+def push_angle(rise: float, friction: float, margin: float) -> float:
+    """How far (rad) the fans must lean the feet's force back from the vertical on ground rising at ``rise`` (rad):
+    a vertical force leans ``rise`` from the ground's normal, the friction ``friction`` allows ``atan(friction)``, and
+    the force is kept ``margin`` (rad) inside it; 0 where friction suffices."""
+    return max(0.0, rise - math.atan(friction) + margin)
+
+
 def push_collective_fraction(push_angle: float, gimbal_range: float) -> float:
     """The share of the weight the fans must lift for their gimbals to push forward by ``tan(push_angle)`` of the
     feet's load: ``F_x = tan(phi) (m g - T) <= tan(gamma) T`` gives ``T / m g >= tan(phi) / (tan(gamma) + tan(phi))``,
@@ -263,7 +270,7 @@ class Walker:
         what it costs, and set the pivot lag it makes: the effective pivot trails the foot by
         ``delta = (z_c + h) tan(phi)`` (heading frame)."""
         c = self.cfg
-        wanted = min(max(self.ground_rise(state) - math.atan(c.plan_friction) + c.push_margin, 0.0), self.max_push_angle)
+        wanted = min(push_angle(self.ground_rise(state), c.plan_friction, c.push_margin), self.max_push_angle)
         dt = 0.0 if self._last_t is None else max(t - self._last_t, 0.0)
         step = c.push_rate * dt
         self.push_angle += min(max(wanted - self.push_angle, -step), step)

@@ -17,14 +17,14 @@ from typing import Callable
 import numpy as np
 
 from harpy_wbc.governor.erg import ComGovernor
-from harpy_wbc.locomotion.walker import Walker, WalkerConfig, push_collective_fraction
+from harpy_wbc.locomotion.walker import Walker, WalkerConfig, push_angle, push_collective_fraction
 from harpy_wbc.model.robot import load_harpy
 from harpy_wbc.scenarios.base import Key, Scenario, ScenarioSetup
 from harpy_wbc.sim.imu import ImuNoise
 from harpy_wbc.sim.plant import HarpyPlant, PlantConfig
 from harpy_wbc.sim.terrain import Terrain
 from harpy_wbc.wbc.controller import WbcController
-from harpy_wbc.wbc.problem import WbcConfig
+from harpy_wbc.wbc.problem import WbcConfig, inscribed_friction
 
 GRAVITY = 9.81
 START_TIME = 0.5  # s: the robot stands (and shifts its weight) before its first step
@@ -291,22 +291,15 @@ THRUSTER_FAILURE = Scenario(
 SLOPE_START_X = 0.6
 
 
-def fan_push_angle(slope_deg: float, margin_deg: float, friction: float, friction_margin: float) -> float:
-    """How far (rad) the fans must lean the feet's force back from the vertical on a slope of ``slope_deg``: the
-    slope turns a vertical force ``slope_deg`` from the ground's normal, the QP's friction pyramid allows
-    ``atan(mu (1 - margin) / sqrt 2)``, and the force is kept ``margin_deg`` inside it; 0 where friction suffices."""
-    pyramid = math.degrees(math.atan(friction * (1.0 - friction_margin) / math.sqrt(2.0)))
-    return math.radians(max(0.0, slope_deg - pyramid + margin_deg))
-
-
 def build_slope(params: dict, seed: int) -> ScenarioSetup:
     angle = math.radians(params["slope_deg"])
     robot = load_harpy()
-    margin = WbcConfig().friction_margin
-    push = fan_push_angle(params["slope_deg"], params["push_margin_deg"], robot.params.contact.friction, margin)
-    pyramid = robot.params.contact.friction * (1.0 - margin) / math.sqrt(2.0)  # the QP's inscribed friction pyramid
+    pyramid = inscribed_friction(robot.params.contact.friction, WbcConfig().friction_margin)  # the QP's
+    push = push_angle(angle, pyramid, math.radians(params["push_margin_deg"]))  # on the slope itself (the walker's)
     # the fans lift at least what their gimbals need to push that far (and a little more room to plan in)
-    share = max(params["thrust_share"], push_collective_fraction(push, robot.params.thruster.gimbal_range) + 0.05) if push else params["thrust_share"]
+    share = params["thrust_share"]
+    if push > 0:
+        share = max(share, push_collective_fraction(push, robot.params.thruster.gimbal_range) + 0.05)
 
     def extra(log, walk, controller) -> dict:
         x = log.q[:, 0]

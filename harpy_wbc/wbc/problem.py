@@ -53,6 +53,12 @@ from harpy_wbc.wbc.state import RobotState
 SPRING_STOP_TOLERANCE = 1e-3  # m
 
 
+def inscribed_friction(friction: float, margin: float) -> float:
+    """The per-axis coefficient of the friction pyramid inscribed in the cone ``friction`` with ``margin``:
+    ``|f_t1|, |f_t2| <= mu (1 - margin) / sqrt 2 f_n``."""
+    return friction * (1.0 - margin) / math.sqrt(2.0)
+
+
 @dataclass(frozen=True)
 class Layout:
     """Slices of the decision vector."""
@@ -228,7 +234,7 @@ class WbcBuilder:
         # T_next is what the fan makes at the end of the tick, which is what the next measurement reads
         # (using the tick's mean instead lets a cap ratchet up: the end value overshoots the mean)
         self.beta = math.exp(-dt / tau) if tau > 0 else 0.0
-        self.mu_eff = p.contact.friction * (1.0 - self.config.friction_margin) / math.sqrt(2.0)
+        self.mu_eff = inscribed_friction(p.contact.friction, self.config.friction_margin)
         self.mass = robot.mass
         # thrust magnitude chords: angles -gamma .. gamma in 4 segments (1 segment without gimbal)
         n_seg = 4 if self.gimbal > 0 else 1
