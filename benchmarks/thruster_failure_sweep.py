@@ -17,22 +17,26 @@ TIMES = (2.0, 2.5, 3.0, 3.5, 4.0, 4.5, 5.0)
 
 
 def _run(job):
-    reaction, fan, t = job
-    m = scenarios.run("thruster-failure", {"fail": fan, "fail_time": t, "reaction": reaction}, duration=10.0).metrics
+    reaction, fan, t, extra = job
+    m = scenarios.run("thruster-failure", {**extra, "fail": fan, "fail_time": t, "reaction": reaction}, duration=10.0).metrics
     return reaction, fan, t, m["fall_time_s"], m.get("distance_after_failure_m")
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--reactions", default="stand,legs", help="comma-separated reactions to sweep")
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="another scenario key")
     args = parser.parse_args()
-    jobs = [(r, f, t) for r in ("stand", "legs") for f in ("left", "right") for t in TIMES]
+    extra = dict(item.split("=", 1) for item in args.set)
+    reactions = tuple(args.reactions.split(","))
+    jobs = [(r, f, t, extra) for r in reactions for f in ("left", "right") for t in TIMES]
     with ProcessPoolExecutor(args.workers) as pool:
         results = list(pool.map(_run, jobs))
     print("| reaction, fan | " + " | ".join(f"{t} s" for t in TIMES) + " |")
     print("|---" * (len(TIMES) + 1) + "|")
     survived = 0
-    for reaction in ("stand", "legs"):
+    for reaction in reactions:
         for fan in ("left", "right"):
             cells = []
             for r, f, t, fall, dist in results:

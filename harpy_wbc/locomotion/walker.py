@@ -74,6 +74,11 @@ if TYPE_CHECKING:
     from harpy_wbc.sim.terrain import Terrain
 
 _OTHER = {"left": "right", "right": "left"}
+HALT_CAPTURE_GAIN = 3.0  # 1/s: standing on a line of feet, the sagittal capture point's decay rate
+HALT_LIFT_FRACTION = 0.15  # standing on a line of feet, the fans lift at least this share of the weight ...
+HALT_MAX_LIFT_FRACTION = 0.3  # ... and at most this (the gimbals' reach is tan(gamma) of it)
+HALT_COP_MARGIN = 0.02  # m: standing, the centre of pressure is planned this far inside the feet
+HALT_ENTRY_MARGIN = 0.04  # m: a stand begins only with the lateral capture point this far inside the feet
 PUSH_COLLECTIVE_MARGIN = 1.3  # the gimbal cone is met by chords, and the fans lag: keep this much more lift
 
 
@@ -305,26 +310,91 @@ class Walker:
         self._next_mpc = -math.inf
         self._failure_time = self._last_t
 
-    def _can_stand(self, state: RobotState) -> bool:
-        """Whether the feet, both down now, can hold the robot standing: side by side across the heading (a
-        diagonal pair cannot be held sagittally by the fans' pitch gimbals) and the capture point between them
-        laterally (else the next step is still needed)."""
+    def _stand_plan(self, state: RobotState, failed) -> dict:
+        """The sagittal half of :meth:`_halt_refs`: the feet's line, the fans' lift and horizontal force (heading
+        frame, SI units)."""
         left, right = (self._to_heading(state.foot[f"{s}_foot"]["position"][:2]) for s in ("left", "right"))
-        xi = self._to_heading(state.com[:2] + state.com_velocity[:2] / self.lip.omega())
-        low, high = min(left[1], right[1]) + 0.03, max(left[1], right[1]) - 0.03
-        return abs(left[0] - right[0]) < 0.08 and low < xi[1] < high
+        com, velocity = self._to_heading(state.com[:2]), self._to_heading(state.com_velocity[:2])
+        dy = right[1] - left[1]
+        x_line = left[0] + (com[1] - left[1]) * (right[0] - left[0]) / dy if abs(dy) > 1e-6 else 0.5 * (left[0] + right[0])
+        alive = [j for j in range(2) if not failed[j]]
+        lip, tan_gimbal = self.lip, math.tan(self.robot.params.thruster.gimbal_range)
+        weight = lip.mass * lip.g
+        fans = np.zeros(2)  # N, the lift of each fan
 
-    def _halt_refs(self, t: float, state: RobotState, z_ref: float) -> References:
-        """Stand on both feet: the CoM to the middle of the feet, the torso level, the fans free (the QP's
-        gimbal holds the sagittal plane, as in the ``stand`` scenario)."""
+        def sagittal(fans):  # the fans' horizontal force that servoes xi onto the feet's line, and omega then
+            w = lip.omega(*fans)
+            g_eff = w * w * lip.z_c
+            xi = com[0] + velocity[0] / w
+            pivot = xi + HALT_CAPTURE_GAIN / w * (xi - x_line)
+            f_x = (x_line + lip.pivot_shift(*fans)[0] - pivot) * lip.mass * g_eff / (lip.z_c + lip.fan_height)
+            return f_x, w
+
+        f_x, w, reachable = 0.0, lip.omega(), False
+        if alive:
+            fans[alive] = HALT_LIFT_FRACTION * weight / len(alive)
+            f_x, _ = sagittal(fans)
+            lift = min(max(PUSH_COLLECTIVE_MARGIN * abs(f_x) / tan_gimbal, HALT_LIFT_FRACTION * weight), HALT_MAX_LIFT_FRACTION * weight)
+            fans[alive] = lift / len(alive)
+            f_x, w = sagittal(fans)
+            reachable = abs(f_x) <= lift * tan_gimbal
+            f_x = min(max(f_x, -lift * tan_gimbal), lift * tan_gimbal)
+        return {"left": left, "right": right, "com": com, "velocity": velocity, "x_line": x_line, "alive": alive,
+                "fans": fans, "f_x": f_x, "omega": w, "reachable": reachable}
+
+    def _can_stand(self, state: RobotState, failed=(False, False)) -> bool:
+        """Whether the feet, both down now, can hold the robot standing (:meth:`_halt_refs`): side by side across the
+        heading, the gimbals able to hold the sagittal plane, and the lateral capture point, moved by the roll torque
+        of the lift that takes, at least :data:`HALT_ENTRY_MARGIN` inside the feet (else the next step is still
+        needed)."""
+        plan = self._stand_plan(state, failed)
+        left, right = plan["left"], plan["right"]
+        if not plan["reachable"] or abs(left[0] - right[0]) >= 0.08:
+            return False
+        lip, fans = self.lip, plan["fans"]
+        xi_y = plan["com"][1] + plan["velocity"][1] / lip.omega(*fans)
+        low, high = min(left[1], right[1]) + HALT_ENTRY_MARGIN, max(left[1], right[1]) - HALT_ENTRY_MARGIN
+        return low < xi_y - lip.pivot_shift(*fans)[1] < high
+
+    def _halt_refs(self, t: float, state: RobotState, z_ref: float, failed=(False, False)) -> References:
+        """Stand on both feet: the CoM laterally to the middle of the feet, the torso level.
+
+        Two point feet side by side hold the robot laterally (their centre of pressure moves between them) but not
+        sagittally: there it is a pendulum over the feet's line, held by the fans' gimbals, whose horizontal force
+        ``F_x`` (at the fans' height) moves its pivot (:class:`~harpy_wbc.reduced.lip.ThrusterLip`):
+        ``p'_x = x_s + T e / (m g_eff) - F_x (z_c + h) / (m g_eff)``, ``x_s`` the feet's line under the CoM. The
+        capture point is servoed onto the line, ``p'_x = xi + (k / omega)(xi - x_s)``, so ``xi`` decays at ``k``
+        (:data:`HALT_CAPTURE_GAIN`); ``F_x`` goes to the QP as the fans' plan, with the lift the gimbals need
+        (``|F_x| <= tan(gamma) T``), at least :data:`HALT_LIFT_FRACTION` of the weight so the lagging fans can act now.
+        Laterally the same law moves the centre of pressure between the feet.
+        """
         since = t - self.touchdown_time
         contact = {self.stance: min(1.0, since / self.cfg.ramp_time), _OTHER[self.stance]: 1.0}
-        middle = 0.5 * (state.foot["left_foot"]["position"][:2] + state.foot["right_foot"]["position"][:2])
+        plan = self._stand_plan(state, failed)
+        left, right, com, velocity, x_line = plan["left"], plan["right"], plan["com"], plan["velocity"], plan["x_line"]
+        alive, fans, f_x, w, lip = plan["alive"], plan["fans"], plan["f_x"], plan["omega"], self.lip
+        weight = lip.mass * lip.g
+        accel_x = w * w * (com[0] - (x_line + lip.pivot_shift(fans[0], fans[1], f_x)[0]))
+        # laterally a pendulum over the centre of pressure p_y, which the feet can put anywhere between them, and the
+        # roll torque of the fans as they are now: the CoM comes to rest over the middle moved by that torque
+        made = np.minimum(np.asarray(getattr(state, "thrust", np.zeros(2)), float), 0.45 * weight)
+        w_y = lip.omega(*made)
+        shift_y = lip.pivot_shift(*made)[1]
+        xi_y = com[1] + velocity[1] / w_y
+        target_y = 0.5 * (left[1] + right[1]) + shift_y
+        low, high = min(left[1], right[1]) + HALT_COP_MARGIN, max(left[1], right[1]) - HALT_COP_MARGIN
+        cop_y = min(max(xi_y + HALT_CAPTURE_GAIN / w_y * (xi_y - target_y) - shift_y, low), high)
+        accel_y = w_y * w_y * (com[1] - cop_y - shift_y)
         self.log = {"phase": 5.0}
-        # the sagittal plane is held by the gimbal, whose reach is tan(range) t_z: the fans may spend (the
-        # walking stack's thrust effort of 1.0 lets the body drift backward and fall, measured)
-        return References(com=np.array([middle[0], middle[1], z_ref]), base_rotation=self.base_rotation,
-                          posture=self.posture, contact=contact, thrust_effort=0.05)
+        thrust = np.zeros((2, 2))
+        for j in alive:
+            thrust[j] = [f_x / len(alive), fans[j]]
+        accel = self._to_world([accel_x, accel_y])
+        target, ref_velocity = state.com[:2], state.com_velocity[:2]
+        return References(com=np.array([target[0], target[1], z_ref]),
+                          com_velocity=np.array([ref_velocity[0], ref_velocity[1], 0.0]),
+                          com_acceleration=np.array([accel[0], accel[1], 0.0]), base_rotation=self.base_rotation,
+                          posture=self.posture, contact=contact, thrust_ref=thrust, thrust_effort=0.05)
 
     def _fan_ramp(self, t: float) -> float | None:
         """After a fan failure with ``fan_ramp_down``: the fraction (1 -> 0) of thrust the other fan keeps."""
@@ -406,7 +476,7 @@ class Walker:
             self._next_mpc = t + c.mpc_period
         swing_side = _OTHER[self.stance]
         if self.phase == "double" and c.halt and self._halted:
-            return self._halt_refs(t, state, z_ref)
+            return self._halt_refs(t, state, z_ref, failed)
         if self.phase == "double":
             since = t - self.touchdown_time
             contact[self.stance] = min(1.0, since / c.ramp_time)
@@ -433,7 +503,7 @@ class Walker:
                 self.touchdowns.append({"t": t, "side": swing_side, "planned": sw.target[:2].copy(),
                                         "actual": state.foot[f"{swing_side}_foot"]["position"][:2].copy(),
                                         "com": state.com[:2].copy(), "com_velocity": state.com_velocity[:2].copy()})
-                self._halted = c.halt and self._can_stand(state)
+                self._halted = c.halt and self._can_stand(state, failed)
                 self.stance, self.touchdown_time, self.phase = swing_side, t, "double"
                 contact[swing_side] = 0.0
                 swing_refs.pop(swing_side)
