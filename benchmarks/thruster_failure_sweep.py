@@ -26,15 +26,17 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--reactions", default="stand,legs", help="comma-separated reactions to sweep")
+    parser.add_argument("--times", default=",".join(str(t) for t in TIMES), help="comma-separated failure times (s)")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="another scenario key")
     args = parser.parse_args()
     extra = dict(item.split("=", 1) for item in args.set)
     reactions = tuple(args.reactions.split(","))
-    jobs = [(r, f, t, extra) for r in reactions for f in ("left", "right") for t in TIMES]
+    times = tuple(float(t) for t in args.times.split(","))
+    jobs = [(r, f, t, extra) for r in reactions for f in ("left", "right") for t in times]
     with ProcessPoolExecutor(args.workers) as pool:
         results = list(pool.map(_run, jobs))
-    print("| reaction, fan | " + " | ".join(f"{t} s" for t in TIMES) + " |")
-    print("|---" * (len(TIMES) + 1) + "|")
+    print("| reaction, fan | " + " | ".join(f"{t} s" for t in times) + " |")
+    print("|---" * (len(times) + 1) + "|")
     survived = 0
     for reaction in reactions:
         for fan in ("left", "right"):
