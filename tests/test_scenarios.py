@@ -92,6 +92,14 @@ def test_out_of_limit_and_nan_commands_are_counted_and_never_sent():
     assert np.all(np.isfinite(result.log.joint_cmd)) and np.all(np.isfinite(result.log.thrust))
 
 
+def test_torque_commands_out_of_limit_or_nan_are_counted():
+    scenario = scenarios.get_scenario("walk")
+    setup = scenario.build(scenario.resolve({}), 0)
+    command = Command(joint_position=np.zeros(6), joint_torque=np.array([0.0, 9.0, -9.0, np.nan, 1.0, 8.5]),
+                      thrust=np.array([53.0, 60.0]), gimbal=np.array([np.inf, -0.5]))
+    assert command_violations(command, setup) == 3 + 1 + 1  # 9, -9 and NaN N m; 60 N; an infinite gimbal
+
+
 def test_bad_scenario_inputs_are_named():
     with pytest.raises(ParameterError, match="unknown scenario 'fly'"):
         scenarios.run("fly")

@@ -35,10 +35,22 @@ class BezierCurve:
             raise ParameterError("control points must be finite")
         if not duration > 0:
             raise ParameterError(f"duration must be > 0 s, got {duration!r}")
+        self._set(points, float(duration))
+
+    def _set(self, points: np.ndarray, duration: float) -> None:
         self.points = points
-        self.duration = float(duration)
-        n = self.order
+        self.duration = duration
+        n = points.shape[0] - 1
         self._binomials = np.array([comb(n, i) for i in range(n + 1)], dtype=float)
+        self._powers = np.arange(n + 1)[None, :]
+        self._co_powers = n - self._powers
+
+    @classmethod
+    def _trusted(cls, points: np.ndarray, duration: float) -> "BezierCurve":
+        """A curve from points already checked (a derivative's)."""
+        curve = cls.__new__(cls)
+        curve._set(points, duration)
+        return curve
 
     @property
     def order(self) -> int:
@@ -52,6 +64,9 @@ class BezierCurve:
 
     def evaluate(self, s) -> np.ndarray:
         """Curve at normalised parameter ``s`` in [0, 1] (clamped); shape ``(dim,)`` or ``(len(s), dim)``."""
+        if isinstance(s, float):  # one point (the controller's, every tick): the same arithmetic, fewer array calls
+            sv = np.array([[0.0 if s < 0.0 else (1.0 if s > 1.0 else s)]])
+            return (self._binomials * sv ** self._powers * (1.0 - sv) ** self._co_powers @ self.points)[0]
         out = self.basis(s) @ self.points
         return out[0] if np.ndim(s) == 0 else out
 
@@ -59,11 +74,13 @@ class BezierCurve:
         """The time derivative, a curve of order ``n - 1`` over the same duration (units per second)."""
         n = self.order
         if n == 0:
-            return BezierCurve(np.zeros_like(self.points), self.duration)
-        return BezierCurve(n * np.diff(self.points, axis=0) / self.duration, self.duration)
+            return BezierCurve._trusted(np.zeros_like(self.points), self.duration)
+        return BezierCurve._trusted(n * np.diff(self.points, axis=0) / self.duration, self.duration)
 
     def at_time(self, t) -> np.ndarray:
         """Curve at time ``t`` (s), clamped to ``[0, duration]``."""
+        if isinstance(t, (float, int)):
+            return self.evaluate(float(t) / self.duration)
         return self.evaluate(np.asarray(t, dtype=float) / self.duration)
 
 

@@ -422,10 +422,10 @@ class Walker:
         if dt <= 0:
             return
         residual = (velocity - previous[1]) / dt - previous[2]
-        if float(np.linalg.norm(residual)) > c.observer_impulse:  # a velocity step: the plan starts from it, no force to learn
+        if math.hypot(*residual.tolist()) > c.observer_impulse:  # a velocity step: the plan starts from it, no force to learn
             return
         self.disturbance += min(dt / c.observer_time, 1.0) * (residual - self.disturbance)
-        np.clip(self.disturbance, -3.0, 3.0, out=self.disturbance)
+        self.disturbance[:] = [min(max(x, -3.0), 3.0) for x in self.disturbance.tolist()]
 
     def _liftoff(self, t: float, state: RobotState, side: str) -> None:
         c = self.cfg

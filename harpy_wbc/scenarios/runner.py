@@ -39,13 +39,13 @@ def command_violations(command: Command, setup: ScenarioSetup) -> int:
         lower = robot.model.lowerPositionLimit[[robot.q_index[n] for n in ACTUATED_JOINTS]]
         upper = robot.model.upperPositionLimit[[robot.q_index[n] for n in ACTUATED_JOINTS]]
         count += int(np.sum(~np.isfinite(q) | (q < lower - 1e-9) | (q > upper + 1e-9)))
-    else:
-        tau = np.asarray(command.joint_torque, dtype=float)
-        count += int(np.sum(~np.isfinite(tau) | (np.abs(tau) > p.drive.peak_torque + 1e-9)))
-    f = np.asarray(command.thrust, dtype=float)
-    count += int(np.sum(~np.isfinite(f) | (f < p.thruster.min_thrust - 1e-9) | (f > p.thruster.max_thrust + 1e-9)))
-    g = np.asarray(command.gimbal, dtype=float)
-    count += int(np.sum(~np.isfinite(g) | (np.abs(g) > p.thruster.gimbal_range + 1e-9)))
+    else:  # (plain floats: this runs every tick; a NaN fails every comparison, so it counts)
+        limit = p.drive.peak_torque + 1e-9
+        count += sum(not abs(x) <= limit for x in np.asarray(command.joint_torque, dtype=float).tolist())
+    low, high = p.thruster.min_thrust - 1e-9, p.thruster.max_thrust + 1e-9
+    count += sum(not low <= x <= high for x in np.asarray(command.thrust, dtype=float).tolist())
+    limit = p.thruster.gimbal_range + 1e-9
+    count += sum(not abs(x) <= limit for x in np.asarray(command.gimbal, dtype=float).tolist())
     return count
 
 

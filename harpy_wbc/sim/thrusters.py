@@ -43,17 +43,20 @@ class ThrusterBank:
 
     def step(self, command, t: float, dt: float) -> np.ndarray:
         """Advance the fans by ``dt`` seconds toward ``command`` (N); returns the thrust now (N)."""
-        cmd = self.clip_command(command)
-        if self.time_constant == 0:
-            self.thrust = cmd.copy()
-        else:
-            a = 1.0 - math.exp(-dt / self.time_constant)  # exact for a constant command over dt
-            self.thrust = self.thrust + a * (cmd - self.thrust)
-        self.failed = np.array([t >= self.failure_time[0], t >= self.failure_time[1]])
-        self.thrust[self.failed] = 0.0
+        cmd = np.asarray(command, dtype=float).reshape(2).tolist()  # (plain floats: this runs every physics step)
+        a = 1.0 if self.time_constant == 0 else 1.0 - math.exp(-dt / self.time_constant)  # exact for a held command
+        thrust = self.thrust.tolist()
+        failed = [t >= self.failure_time[0], t >= self.failure_time[1]]
+        for j in range(2):
+            c = cmd[j] if math.isfinite(cmd[j]) else 0.0
+            c = min(max(c, self.min_thrust), self.max_thrust)
+            thrust[j] = 0.0 if failed[j] else (c if a == 1.0 else thrust[j] + a * (c - thrust[j]))
+        self.failed = np.array(failed)
+        self.thrust = np.array(thrust)
         return self.thrust.copy()
 
     def direction(self, rotation: np.ndarray, gimbal: float) -> np.ndarray:
         """World thrust direction for a thruster frame rotation and a gimbal angle (clipped to range)."""
-        g = float(np.clip(gimbal if math.isfinite(gimbal) else 0.0, -self.gimbal_range, self.gimbal_range))
+        g = float(gimbal) if math.isfinite(gimbal) else 0.0
+        g = min(max(g, -self.gimbal_range), self.gimbal_range)
         return rotation @ np.array([math.sin(g), 0.0, math.cos(g)])
