@@ -131,6 +131,15 @@ def _late(log, seconds: float):
 
 # ------------------------------------------------------------------------------------------------- walk
 WALK_LOWERING_PER_SPEED = 0.08  # m of CoM height per m/s above 0.5 m/s
+# the fans' share of the weight the walk may plan (20 s walks, session 5): 0.3 walks 0-1.0 m/s with 14-26 % less thrust
+# energy than 0.4; 0.2 walks 0-0.8 m/s but the base bobs 8 cm; 0.1 fell at 0.6 m/s after 15.7 s. At speed the feet need
+# more: at 1.0 m/s, 0.2 slid them 29 mm and 0.3 19 mm. So the share is at least 0.2 + (v - 0.7 m/s) / 3 (0.3 at 1.0 m/s)
+WALK_SHARE_PER_SPEED, WALK_SHARE_FROM_SPEED, WALK_SHARE_MAX = 1.0 / 3.0, 0.7, 0.4
+
+
+def walk_thrust_share(share: float, speed: float) -> float:
+    """The share the walk plans with at ``speed`` (m/s): ``share``, but at least ``0.2 + (|v| - 0.7) / 3`` (0.4 at most)."""
+    return max(share, min(0.2 + WALK_SHARE_PER_SPEED * max(abs(speed) - WALK_SHARE_FROM_SPEED, 0.0), WALK_SHARE_MAX))
 
 
 def build_walk(params: dict, seed: int) -> ScenarioSetup:
@@ -144,10 +153,12 @@ def build_walk(params: dict, seed: int) -> ScenarioSetup:
     # the knee bent: 8 cm lower per m/s above 0.5 m/s (1.0 m/s: 4 cm lower, which walks 20 s; 0.46-0.50 m
     # of CoM height all did)
     lowering = WALK_LOWERING_PER_SPEED * max(abs(params["speed"]) - 0.5, 0.0)
+    share = walk_thrust_share(params["thrust_share"], params["speed"])
     return walking_setup(params, seed, walker={"speed": params["speed"], "heading": heading,
                                                "swing_time": params["swing_time"], "com_lowering": lowering},
-                         thrusters=params["thrusters"], thrust_share=params["thrust_share"], success=success,
-                         travel=(math.cos(heading), math.sin(heading)))
+                         thrusters=params["thrusters"], thrust_share=share, success=success,
+                         travel=(math.cos(heading), math.sin(heading)),
+                         extra=lambda log, walk, controller: {"thrust_share_used": round(share, 3)})
 
 
 WALK = Scenario(
@@ -157,7 +168,8 @@ WALK = Scenario(
         Key("speed", 0.5, "commanded walking speed along the heading (m/s)", 0.0, 1.5),
         Key("heading_deg", 0.0, "direction of the walk and of the torso (deg, 0 = +x)", -180.0, 180.0),
         Key("swing_time", 0.25, "duration of a swing (s); a double support of 0.05 s follows each", 0.2, 0.6),
-        Key("thrust_share", 0.4, "the MPC's fans may carry at most this fraction of the weight", 0.0, 0.9),
+        Key("thrust_share", 0.3, "the MPC's fans may carry at most this fraction of the weight (at least "
+            "0.2 + (speed - 0.7 m/s) / 3, at most 0.4 so: see thrust_share_used in the metrics)", 0.0, 0.9),
         Key("thrusters", True, "off: legs and capture point alone"),
     ),
     build=build_walk,
