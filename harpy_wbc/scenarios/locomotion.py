@@ -334,7 +334,7 @@ SLOPE = Scenario(
     keys=(
         Key("slope_deg", 15.0, "the slope's angle (deg, uphill along +x from x = 0.6 m)", 0.0, 50.0),
         Key("speed", 0.3, "commanded walking speed (m/s)", 0.0, 1.0),
-        Key("thrust_share", 0.5, "the MPC's fans may carry at most this fraction of the weight (raised where the uphill "
+        Key("thrust_share", 0.3, "the MPC's fans may carry at most this fraction of the weight (raised where the uphill "
             "push needs more lift: see thrust_share_used in the metrics)", 0.0, 0.9),
         Key("net_horizontal_weight", 10.0, "the QP's penalty on the fans' net horizontal force away from the plan's "
             "(0: the gimbals free)", 0.0, 1000.0),
