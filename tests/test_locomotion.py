@@ -245,18 +245,18 @@ def test_the_default_thruster_failure_is_survived():
 @pytest.mark.parametrize("fan, fail_time", [("left", 3.5), ("right", 2.0)])
 def test_one_fan_stands_the_robot_on_a_line_of_feet(fan, fail_time):
     """Two failure times that fell before the standing law (session 4): the robot stops, stands on its two feet and
-    the surviving fan's gimbal holds the sagittal plane (MuJoCo's state: no fall 3 s after the failure; the
-    surviving fan lifts and tilts, the failed one gives nothing)."""
+    the surviving fan's gimbal holds the sagittal plane (MuJoCo's state: no fall 5 s after the failure; the
+    surviving fan lifts and has tilted, the failed one gives nothing; in the last second the robot stands still)."""
     m, log = (lambda r: (r.metrics, r.log))(scenarios.run("thruster-failure", {"fail": fan, "fail_time": fail_time},
-                                                        duration=fail_time + 3.0))
+                                                        duration=fail_time + 5.0))
     assert m["limit_violations"] == 0
     assert not m["fell"], m
     alive, dead = (1, 0) if fan == "left" else (0, 1)
-    late = log.t > fail_time + 2.0
-    assert np.all(log.thrust[late, dead] == 0.0)
-    assert np.mean(log.thrust[late, alive]) > 2.0  # the survivor lifts ...
-    assert np.max(np.abs(log.gimbal_cmd[late, alive])) > 0.05  # ... and tilts, holding the sagittal plane
-    assert np.ptp(log.com[late, 0]) < 0.05  # standing, not walking
+    after, last = log.t > fail_time + 1.0, log.t > fail_time + 4.0
+    assert np.all(log.thrust[after, dead] == 0.0)
+    assert np.mean(log.thrust[last, alive]) > 2.0  # the survivor lifts ...
+    assert np.max(np.abs(log.gimbal_cmd[after, alive])) > 0.05  # ... and tilts, holding the sagittal plane
+    assert np.ptp(log.com[last, 0]) < 0.02 and np.ptp(log.com[last, 1]) < 0.02  # standing, not walking
 
 
 def test_locomotion_scenarios_reject_bad_keys():

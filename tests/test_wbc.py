@@ -173,6 +173,27 @@ def test_contact_ramp_bounds_the_normal_force(robot):
     assert sol.ok and np.all(np.abs(sol.forces[0]) < 1e-9)  # a swing foot gets no force
 
 
+@pytest.mark.parametrize("native", [False, True])
+def test_a_contact_weight_within_rounding_of_zero_is_a_foot_out(robot, native):
+    """A double support's ramp ends at 1e-13 in floating point, not at 0: that foot is out of contact, the same QP as
+    at 0 (an active foot held to 2e-11 N made DAQP find the QP infeasible: 10 ticks in 10 000 stepping in place)."""
+    from harpy_wbc import native as native_tick
+
+    if native and native_tick.load(build_if_missing=True) is None:
+        pytest.skip("the C++ tick is disabled (HARPY_WBC_NATIVE=0)")
+    state = RobotState(robot, native=native).update(robot.q_neutral, np.zeros(robot.model.nv))
+    builder = WbcBuilder(robot, native=native)
+    built = []
+    for weight in (0.0, 1e-13):
+        refs = References(com=state.com.copy(), posture=robot.q_neutral, contact={"left": 1.0, "right": weight})
+        p = builder.build(state, refs)
+        built.append([np.array(a, copy=True) for a in (p.H, p.g, p.l, p.u, p.lb, p.ub)])
+        sol = WbcSolver().solve(p)
+        assert sol.ok and np.all(np.abs(sol.forces[1]) < 1e-9)
+    for a, b in zip(*built):
+        np.testing.assert_array_equal(a, b)
+
+
 def test_infeasible_qp_is_diagnosed_and_the_command_stays_safe(robot):
     """A knee racing into its stop needs more torque to stop than the drive has: the QP is infeasible."""
     q, v = _random_state(robot, scale=0.0)

@@ -37,7 +37,7 @@ from scipy.linalg import solve_continuous_lyapunov
 
 from harpy_wbc.errors import ParameterError
 from harpy_wbc.model.robot import HarpyModel
-from harpy_wbc.wbc.problem import References, WbcConfig
+from harpy_wbc.wbc.problem import MIN_CONTACT_WEIGHT, References, WbcConfig
 from harpy_wbc.wbc.state import RobotState
 
 GRAVITY = 9.81
@@ -92,7 +92,8 @@ class ComGovernor:
 
     def admissible(self, r: np.ndarray, state: RobotState, refs: References) -> np.ndarray:
         """``r`` clipped to the static admissible box over the feet in contact."""
-        points = [state.foot[f"{side}_foot"]["position"] for side in ("left", "right") if refs.contact.get(side, 0.0) > 0]
+        points = [state.foot[f"{side}_foot"]["position"] for side in ("left", "right")
+                  if refs.contact.get(side, 0.0) >= MIN_CONTACT_WEIGHT]
         if not points:
             return r.copy()
         ys = [float(p[1]) for p in points]

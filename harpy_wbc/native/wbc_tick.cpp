@@ -358,7 +358,7 @@ struct Builder {
     Mat3 contact_R[2];
     for (int i = 0; i < 2; ++i) {
       double alpha = r[R_ALPHA + i];
-      alpha = alpha < 0.0 ? 0.0 : (alpha > 1.0 ? 1.0 : alpha);
+      alpha = alpha < 1e-6 ? 0.0 : (alpha > 1.0 ? 1.0 : alpha);  // MIN_CONTACT_WEIGHT (problem.py)
       const int fr = c.row_friction[i];
       const int fs = nv + 3 * i;
       contact_R[i] = r[R_HAS_CONTACT_ROT + i] > 0.5

@@ -53,6 +53,11 @@ from harpy_wbc.wbc.state import RobotState
 SPRING_STOP_TOLERANCE = 1e-3  # m
 
 
+# a contact weight below this is a foot out of contact: a ramp's last tick in floating point (1e-13) otherwise leaves
+# an active foot held to 2e-11 N, which made DAQP find the QP infeasible (walking in place: 10 ticks in 10 000)
+MIN_CONTACT_WEIGHT = 1e-6
+
+
 def inscribed_friction(friction: float, margin: float) -> float:
     """The per-axis coefficient of the friction pyramid inscribed in the cone ``friction`` with ``margin``:
     ``|f_t1|, |f_t2| <= mu (1 - margin) / sqrt 2 f_n``."""
@@ -376,7 +381,7 @@ class WbcBuilder:
         n_rows = self._native_builder.build_refs(s.native, refs, self.config.max_thrust_fraction, self.fan_enabled[0],
                                                  self.fan_enabled[1])
         contact = refs.contact
-        key = self._task_key(refs, [i for i, side in enumerate(SIDES) if contact.get(side, 0.0) > 0.0])
+        key = self._task_key(refs, [i for i, side in enumerate(SIDES) if contact.get(side, 0.0) >= MIN_CONTACT_WEIGHT])
         layout = self._task_layouts.get(key)  # the config is read at the first build: the layouts can be kept
         if layout is None:
             layout = self._task_layouts[key] = self._tasks_for(key)
@@ -449,7 +454,7 @@ class WbcBuilder:
         active = []
         for i, side in enumerate(SIDES):
             alpha = refs.contact.get(side, 0.0)
-            alpha = 0.0 if alpha < 0.0 else (1.0 if alpha > 1.0 else float(alpha))
+            alpha = 0.0 if alpha < MIN_CONTACT_WEIGHT else (1.0 if alpha > 1.0 else float(alpha))
             fr = rows[f"friction_{side}"].start
             fs = L.force(i)
             R = _EYE if refs.contact_rotation is None else refs.contact_rotation.get(side, _EYE)
