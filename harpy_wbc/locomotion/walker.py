@@ -50,6 +50,10 @@ Each tick :class:`Walker` turns the measured state into :class:`~harpy_wbc.wbc.p
   (``friction_lookahead`` ahead of the CoM): :math:`\phi = \max(0, \theta - \mathrm{atan}\,\mu + \text{margin})`,
   approached at ``push_rate``; on flat ground a push would itself slide the feet (the cone's backward side).
 
+* **Standing on two feet** (``halt``, the thruster-failure reaction): two point feet side by side are a pendulum
+  sagittally, held by the fans' gimbals; the capture point is servoed onto the feet's line through the gimbals'
+  horizontal force, and laterally through the centre of pressure (:meth:`Walker._halt_refs`).
+
 Frames: world (z up); the heading frame is the world rotated by ``heading`` about z.
 """
 
