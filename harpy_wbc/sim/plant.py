@@ -227,7 +227,7 @@ class HarpyPlant:
 
     def set_thrust_state(self, thrust) -> None:
         """Set the fans' present thrust (N), as if they had spun up already."""
-        self.thrusters.thrust = self.thrusters.clip_command(thrust)
+        self.thrusters.thrust = np.array(self.thrusters.clip_command(thrust))
 
     # --- running ----------------------------------------------------------------------------------
     @property

@@ -35,24 +35,25 @@ class ThrusterBank:
             raise ParameterError(f"thruster side must be 'left' or 'right', got {side!r}")
         self.failure_time[0 if side == "left" else 1] = float(time)
 
-    def clip_command(self, command) -> np.ndarray:
-        """The command as the ESCs can follow it: finite values only, within the thrust range."""
-        cmd = np.asarray(command, dtype=float).reshape(2)
-        cmd = np.where(np.isfinite(cmd), cmd, 0.0)
-        return np.clip(cmd, self.min_thrust, self.max_thrust)
+    def clip_command(self, command) -> list[float]:
+        """The command as the ESCs can follow it (N per fan, plain floats: this runs every physics step): finite
+        values only, within the thrust range."""
+        lo, hi = self.min_thrust, self.max_thrust
+        return [min(max(c, lo), hi) if math.isfinite(c) else min(max(0.0, lo), hi)
+                for c in np.asarray(command, dtype=float).reshape(2).tolist()]
 
     def step(self, command, t: float, dt: float) -> np.ndarray:
         """Advance the fans by ``dt`` seconds toward ``command`` (N); returns the thrust now (N)."""
-        cmd = np.asarray(command, dtype=float).reshape(2).tolist()  # (plain floats: this runs every physics step)
-        a = 1.0 if self.time_constant == 0 else 1.0 - math.exp(-dt / self.time_constant)  # exact for a held command
+        cmd = self.clip_command(command)
         thrust = self.thrust.tolist()
+        if self.time_constant == 0:
+            thrust = cmd
+        else:
+            a = 1.0 - math.exp(-dt / self.time_constant)  # exact for a constant command over dt
+            thrust = [x + a * (c - x) for x, c in zip(thrust, cmd)]
         failed = [t >= self.failure_time[0], t >= self.failure_time[1]]
-        for j in range(2):
-            c = cmd[j] if math.isfinite(cmd[j]) else 0.0
-            c = min(max(c, self.min_thrust), self.max_thrust)
-            thrust[j] = 0.0 if failed[j] else (c if a == 1.0 else thrust[j] + a * (c - thrust[j]))
         self.failed = np.array(failed)
-        self.thrust = np.array(thrust)
+        self.thrust = np.array([0.0 if f else x for f, x in zip(failed, thrust)])
         return self.thrust.copy()
 
     def direction(self, rotation: np.ndarray, gimbal: float) -> np.ndarray:
