@@ -59,12 +59,11 @@ class BezierCurve:
     def basis(self, s) -> np.ndarray:
         """Bernstein basis :math:`B_i^n(s)`, shape ``(len(s), n + 1)``."""
         s = np.clip(np.atleast_1d(np.asarray(s, dtype=float)), 0.0, 1.0)[:, None]
-        i = np.arange(self.order + 1)[None, :]
-        return self._binomials * s**i * (1.0 - s) ** (self.order - i)
+        return self._binomials * s ** self._powers * (1.0 - s) ** self._co_powers
 
     def evaluate(self, s) -> np.ndarray:
         """Curve at normalised parameter ``s`` in [0, 1] (clamped); shape ``(dim,)`` or ``(len(s), dim)``."""
-        if isinstance(s, float):  # one point (the controller's, every tick): the same arithmetic, fewer array calls
+        if isinstance(s, float):  # one point (the controller's, every tick): the basis's arithmetic, fewer array calls
             sv = np.array([[0.0 if s < 0.0 else (1.0 if s > 1.0 else s)]])
             return (self._binomials * sv ** self._powers * (1.0 - sv) ** self._co_powers @ self.points)[0]
         out = self.basis(s) @ self.points

@@ -23,7 +23,6 @@ from harpy_wbc.errors import ParameterError
 from harpy_wbc.gait.bezier import BezierCurve, swing_curve
 
 
-
 class SwingTrajectory:
     """Foot position, velocity and acceleration (world frame, m, m/s, m/s^2) over one swing."""
 

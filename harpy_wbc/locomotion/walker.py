@@ -356,7 +356,7 @@ class Walker:
         if not plan["reachable"] or abs(left[0] - right[0]) >= 0.08:
             return False
         lip, fans = self.lip, plan["fans"]
-        xi_y = plan["com"][1] + plan["velocity"][1] / lip.omega(*fans)
+        xi_y = plan["com"][1] + plan["velocity"][1] / plan["omega"]
         low, high = min(left[1], right[1]) + HALT_ENTRY_MARGIN, max(left[1], right[1]) - HALT_ENTRY_MARGIN
         return low < xi_y - lip.pivot_shift(*fans)[1] < high
 

@@ -134,12 +134,13 @@ WALK_LOWERING_PER_SPEED = 0.08  # m of CoM height per m/s above 0.5 m/s
 # the fans' share of the weight the walk may plan (20 s walks, session 5): 0.3 walks 0-1.0 m/s with 14-26 % less thrust
 # energy than 0.4; 0.2 walks 0-0.8 m/s but the base bobs 8 cm; 0.1 fell at 0.6 m/s after 15.7 s. At speed the feet need
 # more: at 1.0 m/s, 0.2 slid them 29 mm and 0.3 19 mm. So the share is at least 0.2 + (v - 0.7 m/s) / 3 (0.3 at 1.0 m/s)
-WALK_SHARE_PER_SPEED, WALK_SHARE_FROM_SPEED, WALK_SHARE_MAX = 1.0 / 3.0, 0.7, 0.4
+WALK_SHARE_BASE, WALK_SHARE_PER_SPEED, WALK_SHARE_FROM_SPEED, WALK_SHARE_MAX = 0.2, 1.0 / 3.0, 0.7, 0.4
 
 
 def walk_thrust_share(share: float, speed: float) -> float:
     """The share the walk plans with at ``speed`` (m/s): ``share``, but at least ``0.2 + (|v| - 0.7) / 3`` (0.4 at most)."""
-    return max(share, min(0.2 + WALK_SHARE_PER_SPEED * max(abs(speed) - WALK_SHARE_FROM_SPEED, 0.0), WALK_SHARE_MAX))
+    floor = WALK_SHARE_BASE + WALK_SHARE_PER_SPEED * max(abs(speed) - WALK_SHARE_FROM_SPEED, 0.0)
+    return max(share, min(floor, WALK_SHARE_MAX))
 
 
 def build_walk(params: dict, seed: int) -> ScenarioSetup:
