@@ -160,7 +160,7 @@ struct Config {
          w_spring_damping = 0;
   // row starts in G
   int row_friction[2] = {0, 0}, row_thrust[2] = {0, 0}, row_spring = 0, row_share = 0;
-  double stop_tolerance = 1e-3;
+  double stop_tolerance = 1e-3, min_contact_weight = 1e-6;
 };
 
 // The per-tick references, packed from the References object by Builder::build_refs into the refs buffer
@@ -358,7 +358,7 @@ struct Builder {
     Mat3 contact_R[2];
     for (int i = 0; i < 2; ++i) {
       double alpha = r[R_ALPHA + i];
-      alpha = alpha < 1e-6 ? 0.0 : (alpha > 1.0 ? 1.0 : alpha);  // MIN_CONTACT_WEIGHT (problem.py)
+      alpha = alpha < c.min_contact_weight ? 0.0 : (alpha > 1.0 ? 1.0 : alpha);
       const int fr = c.row_friction[i];
       const int fs = nv + 3 * i;
       contact_R[i] = r[R_HAS_CONTACT_ROT + i] > 0.5
@@ -589,7 +589,7 @@ PYBIND11_MODULE(_wbc_tick, m) {
       FIELD(angular_momentum_kd) FIELD(contact_kv) FIELD(spring_kd) FIELD(w_contact) FIELD(w_com) FIELD(w_torso)
       FIELD(w_swing) FIELD(w_posture) FIELD(w_angular_momentum) FIELD(w_thrust_effort) FIELD(w_thrust_smoothness)
       FIELD(w_thrust_net_horizontal) FIELD(w_thrust_tracking) FIELD(w_spring_damping) FIELD(row_spring)
-      FIELD(row_share) FIELD(stop_tolerance)
+      FIELD(row_share) FIELD(stop_tolerance) FIELD(min_contact_weight)
 #undef FIELD
       .def("set_rows", [](Config &c, std::array<int, 2> friction, std::array<int, 2> thrust) {
         c.row_friction[0] = friction[0]; c.row_friction[1] = friction[1];

@@ -213,6 +213,7 @@ class WbcBuilder:
         self.robot = robot
         self.native = native
         self._native_builder = None
+        self._task_layouts: dict = {}  # _task_key -> (tasks, rows): the config is read at the first build, so they keep
         self.config = config or WbcConfig()
         p = robot.params
         nv = robot.model.nv
@@ -324,6 +325,7 @@ class WbcBuilder:
         c.set_rows([self.rows[f"friction_{s}"].start for s in SIDES], [self.rows[f"thrust_{s}"].start for s in SIDES])
         c.row_spring, c.row_share = self.rows["spring_stops"].start, self.rows["thrust_share"].start
         c.stop_tolerance = SPRING_STOP_TOLERANCE
+        c.min_contact_weight = MIN_CONTACT_WEIGHT
         b = mod.Builder(c)
         self._H = np.zeros_like(self.H_const)
         self._native_out = np.zeros(9)
@@ -333,7 +335,6 @@ class WbcBuilder:
         self._native_builder = b
         self._native_solve = (b, (self.G, self.glo, self.gup, self.lb, self.ub, self._H, self._g))
         self._native_problem: WbcProblem | None = None
-        self._task_layouts: dict = {}
 
     def _task_key(self, refs: References, active) -> tuple:
         """What decides the task rows' layout: active contacts, swing feet, posture, thrust plan, net-thrust cost."""
@@ -341,6 +342,15 @@ class WbcBuilder:
         return (tuple(active), tuple(side for side in SIDES if side in refs.swing), refs.posture is not None,
                 refs.thrust_ref is not None and w.get("thrust_tracking", 0.0) > 0,
                 w.get("thrust_net_horizontal", 0.0) > 0 and bool(active))
+
+    def _layout(self, refs: References, active) -> tuple[dict, int]:
+        """The ``tasks`` map of a build with these references and active contacts, and its number of task rows
+        (cached per :meth:`_task_key`; both build paths use it)."""
+        key = self._task_key(refs, active)
+        layout = self._task_layouts.get(key)
+        if layout is None:
+            layout = self._task_layouts[key] = self._tasks_for(key)
+        return layout
 
     def _tasks_for(self, key: tuple) -> tuple[dict, int]:
         """The ``tasks`` map of a build with this :meth:`_task_key`, and its number of task rows."""
@@ -381,11 +391,7 @@ class WbcBuilder:
         n_rows = self._native_builder.build_refs(s.native, refs, self.config.max_thrust_fraction, self.fan_enabled[0],
                                                  self.fan_enabled[1])
         contact = refs.contact
-        key = self._task_key(refs, [i for i, side in enumerate(SIDES) if contact.get(side, 0.0) >= MIN_CONTACT_WEIGHT])
-        layout = self._task_layouts.get(key)  # the config is read at the first build: the layouts can be kept
-        if layout is None:
-            layout = self._task_layouts[key] = self._tasks_for(key)
-        tasks, expected = layout
+        tasks, expected = self._layout(refs, [i for i, side in enumerate(SIDES) if contact.get(side, 0.0) >= MIN_CONTACT_WEIGHT])
         if n_rows != expected:
             raise RuntimeError(f"the C++ builder wrote {n_rows} task rows, the layout has {expected}")
         problem = self._native_problem
@@ -610,7 +616,7 @@ class WbcBuilder:
                 net = float(np.asarray(refs.thrust_ref, dtype=float).reshape(4)[[0, 2]].sum())
                 g[20] -= wh * net
                 g[22] -= wh * net
-        tasks, expected = self._tasks_for(self._task_key(refs, active))
+        tasks, expected = self._layout(refs, active)
         if r != expected:
             raise RuntimeError(f"the builder wrote {r} task rows, its task map has {expected}")
 
