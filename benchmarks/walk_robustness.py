@@ -17,6 +17,7 @@ from concurrent.futures import ProcessPoolExecutor
 import numpy as np
 
 from harpy_wbc import scenarios
+from harpy_wbc.scenarios.runner import run_setup
 
 
 def _trial(job):
@@ -28,8 +29,6 @@ def _trial(job):
     for _ in range(args.pushes):
         t, angle = rng.uniform(3.0, 18.0), rng.uniform(-math.pi, math.pi)
         setup.plant.add_impulse(t, args.impulse * np.array([math.cos(angle), math.sin(angle), 0.0]))
-    from harpy_wbc.scenarios.runner import run_setup
-
     m = run_setup(setup, "walk", params, 20.0, trial).metrics
     return share, not m["fell"], m["thrust_energy_j"], m["max_foot_slip_m"]
 
