@@ -198,3 +198,16 @@ def test_a_rolling_foot_is_not_sliding_but_a_dragged_one_is():
     log = _foot_log(robot, dragged)
     assert foot_sliding(log, robot) == pytest.approx(0.01, abs=1e-9)
     assert foot_slip(log) == pytest.approx(0.01, abs=1e-9)
+
+
+def test_a_replay_floor_covers_the_whole_path():
+    """A run that travels far (here a short stand whose logged base is moved 25 m along x) is drawn on a floor that
+    reaches past both ends of its path (it used to be a fixed 20 m, shorter than a 20 s walk at 1 m/s)."""
+    from harpy_wbc.viz.replay import replay_scene
+
+    result = scenarios.run("stand", duration=0.2)
+    q = result.log.q
+    q[:, 0] += np.linspace(0.0, 25.0, len(q))
+    (x_low, y_low), (x_high, y_high) = replay_scene(result, fps=5.0).ground_bounds
+    assert x_low <= q[:, 0].min() - 1.0 and x_high >= q[:, 0].max() + 1.0
+    assert y_low <= q[:, 1].min() - 1.0 and y_high >= q[:, 1].max() + 1.0

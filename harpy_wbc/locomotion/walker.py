@@ -83,6 +83,7 @@ HALT_LIFT_FRACTION = 0.15  # standing on a line of feet, the fans lift at least 
 HALT_MAX_LIFT_FRACTION = 0.3  # ... and at most this (the gimbals' reach is tan(gamma) of it)
 HALT_COP_MARGIN = 0.02  # m: standing, the centre of pressure is planned this far inside the feet
 HALT_ENTRY_MARGIN = 0.04  # m: a stand begins only with the lateral capture point this far inside the feet
+HALT_MAX_STAGGER = 0.08  # m: a stand begins only with the feet this close to side by side (along the heading)
 PUSH_COLLECTIVE_MARGIN = 1.3  # the gimbal cone is met by chords, and the fans lag: keep this much more lift
 
 
@@ -353,7 +354,7 @@ class Walker:
         needed)."""
         plan = self._stand_plan(state, failed)
         left, right = plan["left"], plan["right"]
-        if not plan["reachable"] or abs(left[0] - right[0]) >= 0.08:
+        if not plan["reachable"] or abs(left[0] - right[0]) >= HALT_MAX_STAGGER:
             return False
         lip, fans = self.lip, plan["fans"]
         xi_y = plan["com"][1] + plan["velocity"][1] / plan["omega"]
@@ -475,12 +476,12 @@ class Walker:
             self.speed_bias = min(max(self.speed_bias + c.speed_integral_gain * error * (t - self._last_t),
                                       -c.max_speed_bias), c.max_speed_bias)
         self._last_t = t
+        if self.phase == "double" and c.halt and self._halted:  # standing: the MPC's steps are not needed
+            return self._halt_refs(t, state, z_ref, failed)
         if t >= self._next_mpc:
             self.plan = self._replan(t, state, thrust_now)
             self._next_mpc = t + c.mpc_period
         swing_side = _OTHER[self.stance]
-        if self.phase == "double" and c.halt and self._halted:
-            return self._halt_refs(t, state, z_ref, failed)
         if self.phase == "double":
             since = t - self.touchdown_time
             contact[self.stance] = min(1.0, since / c.ramp_time)

@@ -88,13 +88,22 @@ class ReplayScene:
             self.vis[f"overlays/cone_{side}"].set_object(mg.Cylinder(0.12, radiusTop=0.12 * mu, radiusBottom=0.0),
                                                           _material(COLORS["cone"]))
             self.vis[f"overlays/foothold_{side}"].set_object(mg.Cylinder(0.003, 0.025), _material(COLORS["foothold"]))
+        self.ground_bounds: tuple | None = None  # ((x_min, y_min), (x_max, y_max)) of the floor drawn, m
         if show_ground:
-            self.vis["ground"].set_object(mg.Box([20.0, 6.0, 0.01]), _material((0.85, 0.85, 0.8, 1.0)))
-            self.vis["ground"].set_transform(mt.translation_matrix([0.0, 0.0, -0.005]))
+            self.fit_ground((-10.0, -3.0), (10.0, 3.0))
         if terrain is not None:
             self._terrain(terrain)
         self.camera = [1.3, -1.1, 0.6]
         self.look_from(self.camera)
+
+    def fit_ground(self, low, high, margin: float = 0.0) -> None:
+        """Draw the floor (1 cm thick, its top at z = 0) over the world rectangle ``low``-``high`` (x, y; m), grown by
+        ``margin`` on every side."""
+        low, high = np.asarray(low, float) - margin, np.asarray(high, float) + margin
+        size, centre = high - low, 0.5 * (low + high)
+        self.vis["ground"].set_object(mg.Box([float(size[0]), float(size[1]), 0.01]), _material((0.85, 0.85, 0.8, 1.0)))
+        self.vis["ground"].set_transform(mt.translation_matrix([float(centre[0]), float(centre[1]), -0.005]))
+        self.ground_bounds = (tuple(low.tolist()), tuple(high.tolist()))
 
     def look_from(self, eye) -> None:
         """Put the default camera at ``eye`` (world frame, m). meshcat's orbit controls look at the world origin."""
@@ -178,8 +187,8 @@ class ReplayScene:
         self.vis.set_animation(anim, play=True, repetitions=1)
 
 
-def write_replay(result, path: str | Path, fps: float = 30.0) -> Path:
-    """Write the run's replay as one self-contained HTML file."""
+def replay_scene(result, fps: float = 30.0) -> ReplayScene:
+    """The animated scene of a run (:func:`write_replay` saves it): the floor covers the whole path, 3 m beyond it."""
     plant = result.setup.plant
     scene = ReplayScene(plant.robot, plant.config.terrain)
     log = result.log
@@ -192,10 +201,18 @@ def write_replay(result, path: str | Path, fps: float = 30.0) -> Path:
     base = log.q[:, :2]
     centre = 0.5 * (base.min(axis=0) + base.max(axis=0))
     extent = float(np.max(base.max(axis=0) - base.min(axis=0)))
+    scene.fit_ground(np.minimum(base.min(axis=0), -3.0), np.maximum(base.max(axis=0), 3.0), margin=3.0)
     if extent > 0.5:
         scene.vis.set_transform(mt.translation_matrix([-centre[0], -centre[1], 0.0]))
+        scene.vis["/Grid"].set_property("visible", False)  # meshcat's grid stays at the viewer's origin: not the world's
         scale = max(1.0, 0.6 * extent)
         scene.look_from([1.3 * scale, -1.1 * scale, 0.6 * scale])
+    return scene
+
+
+def write_replay(result, path: str | Path, fps: float = 30.0) -> Path:
+    """Write the run's replay as one self-contained HTML file."""
+    scene = replay_scene(result, fps)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(scene.vis.static_html())
