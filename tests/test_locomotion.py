@@ -259,6 +259,22 @@ def test_one_fan_stands_the_robot_on_a_line_of_feet(fan, fail_time):
     assert np.ptp(log.com[last, 0]) < 0.02 and np.ptp(log.com[last, 1]) < 0.02  # standing, not walking
 
 
+@pytest.mark.parametrize("fail_time", [3.0, 3.5])
+def test_after_a_fan_failure_the_survivors_gimbal_does_not_push_the_body(fail_time):
+    """Two failure times that fell before (session 6): one fan left, the QP used to tilt its gimbal to its stop
+    (5-5.5 N forward), the body lunged at 1.1-1.2 m/s and fell. Stepping on, the survivor's horizontal thrust now only
+    decays (MuJoCo's state: it never exceeds its value when the failure is found, the CoM stays under 0.6 m/s
+    forward, no fall 5 s after the failure)."""
+    m, log = (lambda r: (r.metrics, r.log))(scenarios.run(
+        "thruster-failure", {"fail": "right", "fail_time": fail_time, "reaction": "legs"}, duration=fail_time + 5.0))
+    assert m["limit_violations"] == 0
+    assert not m["fell"], m
+    window = (log.t >= fail_time + m["detected_after_s"]) & (log.t < fail_time + 1.0)
+    pushing = np.abs(log.thrust[:, 0] * np.sin(log.gimbal_cmd[:, 0]))[window]  # N, the left fan's horizontal thrust
+    assert np.all(pushing <= pushing[0] + 1e-6), (pushing[0], pushing.max())
+    assert np.max(log.v[(log.t > fail_time) & (log.t < fail_time + 1.5), 0]) < 0.6
+
+
 def test_locomotion_scenarios_reject_bad_keys():
     with pytest.raises(ParameterError, match="slope_deg"):
         scenarios.run("slope", {"slope_deg": "90"})

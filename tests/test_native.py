@@ -47,6 +47,7 @@ def _random_refs(robot, state, variant):
         refs.thrust_effort = 0.02
     if variant % 5 == 2:
         refs.posture = None
+    refs.hold_gimbals = variant % 4 == 3
     return refs
 
 

@@ -339,6 +339,28 @@ def test_a_fan_out_of_use_is_held_at_zero_whatever_it_still_makes(robot, native)
     assert np.allclose(sol.thrust[0], 0.0) and sol.thrust[1, 1] >= builder.beta * 6.0 - 1e-6
 
 
+@pytest.mark.parametrize("native", [False, True])
+def test_held_gimbals_let_the_horizontal_thrust_only_decay(robot, native):
+    """``hold_gimbals``: a thrust plan asking for more tilt (6 N horizontal each way) gets it without the hold; with it, each
+    fan's horizontal thrust stays within what its lag leaves of the previous one, beta |t_x,prev|, and the QP stays
+    feasible."""
+    state = RobotState(robot, native=None if native else False).update(robot.q_neutral, np.zeros(robot.model.nv))
+    config = WbcConfig()
+    config.weights = dict(config.weights, thrust_tracking=100.0)  # the plan outweighs the tasks it disturbs
+    builder = WbcBuilder(robot, config, native=None if native else False)
+    prev = np.array([[2.0, 12.0], [0.0, 10.0]])
+    for hold in (False, True):
+        refs = References(com=state.com.copy(), posture=robot.q_neutral, thrust_prev=prev,
+                          thrust_ref=np.array([[6.0, 12.0], [-6.0, 10.0]]), hold_gimbals=hold)
+        sol = WbcSolver().solve(builder.build(state, refs))
+        assert sol.ok, sol.diagnosis
+        bound = builder.beta * np.abs(prev[:, 0]) + 1e-6
+        if hold:
+            assert np.all(np.abs(sol.thrust[:, 0]) <= bound + 1e-9), sol.thrust
+        else:
+            assert np.all(np.abs(sol.thrust[:, 0]) > bound + 0.05), sol.thrust
+
+
 def test_a_foot_in_the_air_stays_on_its_spring_stop(robot):
     """The stop force may hold the swing foot's spring on its preload stop, never push it off it."""
     state = RobotState(robot).update(robot.q_neutral, np.zeros(robot.model.nv))

@@ -168,7 +168,7 @@ enum RefSlot {
   R_COM = 0, R_COM_VEL = 3, R_COM_ACC = 6, R_BASE_ROT = 9, R_BASE_W = 18, R_ALPHA = 21, R_CONTACT_ROT = 23,
   R_HAS_CONTACT_ROT = 41, R_THRUST_PREV = 43, R_THRUST_REF = 47, R_HAS_THRUST_REF = 51, R_FRACTION = 52,
   R_EFFORT = 53, R_HAS_EFFORT = 54, R_SWING = 55, R_HAS_SWING = 73, R_POSTURE = 75, R_HAS_POSTURE = 81,
-  R_FAN_ENABLED = 82, R_SIZE = 84
+  R_FAN_ENABLED = 82, R_HOLD_GIMBALS = 84, R_SIZE = 85
 };
 
 struct Builder {
@@ -308,6 +308,7 @@ struct Builder {
       if (!q || q.size() != s.model.nq) throw std::invalid_argument("References.posture has the wrong size");
       for (int a = 0; a < 6; ++a) r[R_POSTURE + a] = q.data()[c.act_q[a]];
     }
+    r[R_HOLD_GIMBALS] = py::cast<bool>(refs.attr("hold_gimbals")) ? 1.0 : 0.0;
     r[R_FAN_ENABLED] = fan_left ? 1.0 : 0.0;
     r[R_FAN_ENABLED + 1] = fan_right ? 1.0 : 0.0;
     return build(s);
@@ -407,7 +408,13 @@ struct Builder {
       }
       glo[tr + 2 + n_ch] = (c.use_thrusters && r[R_FAN_ENABLED + j] > 0.5) ? beta * mags[j] : -BIG;
       lb[ts + 1] = 0.0;
-      if (c.gimbal == 0.0) lb[ts] = ub[ts] = 0.0;
+      if (c.gimbal == 0.0) {
+        lb[ts] = ub[ts] = 0.0;
+      } else if (r[R_HOLD_GIMBALS] > 0.5) {  // no new tilt: the horizontal thrust only decays
+        const double x = beta * std::abs(prev[j][0]) + 1e-6;
+        lb[ts] = -x;
+        ub[ts] = x;
+      }
       if (!c.use_thrusters || r[R_FAN_ENABLED + j] < 0.5) lb[ts] = ub[ts] = lb[ts + 1] = ub[ts + 1] = 0.0;
     }
 

@@ -19,7 +19,7 @@ actuated rows give :math:`\tau(x)`.
 :math:`|t_x| \le \tan\gamma\, t_z`, its magnitude below the fan's reachable maximum (chords of the circle,
 an inner approximation) and, along the previous thrust direction, above its reachable minimum (the
 first-order spin-up lag bounds how fast thrust changes: :math:`T_{next} = \beta T + (1 - \beta) T_{cmd}`,
-:math:`\beta = e^{-\Delta t/\tau}`); optionally, while a foot is down, the fans' vertical thrust at most a
+:math:`\beta = e^{-\Delta t/\tau}`); with ``hold_gimbals``, :math:`|t_x| \le \beta |t_{x,prev}|` (no new tilt); optionally, while a foot is down, the fans' vertical thrust at most a
 fraction of the weight; actuated joint accelerations that keep each joint in range over a short
 horizon and below its speed limit; a spring on its stop (:math:`s < 1` mm) has :math:`\lambda \ge 0`,
 :math:`\ddot s \ge 0` (:math:`= 0` for a foot in the air), otherwise :math:`\lambda = 0`.
@@ -147,6 +147,8 @@ class References:
         thrust_ref: per thruster, a (t_x, t_z) thrust plan to track (the MPC's), or None.
         max_thrust_fraction: this tick's cap on the fans' share of the weight with a foot down (None: the config's).
         thrust_effort: this tick's ``thrust_effort`` weight (None: the config's), e.g. lower in a flight phase.
+        hold_gimbals: no new gimbal tilt this tick: each fan's horizontal thrust at most ``beta |t_x,prev|`` (it can
+            only decay with the fan's lag), e.g. while one fan is left and its tilt would push the body.
     """
 
     com: np.ndarray
@@ -162,6 +164,7 @@ class References:
     thrust_ref: np.ndarray | None = None
     max_thrust_fraction: float | None = None
     thrust_effort: float | None = None
+    hold_gimbals: bool = False
 
 
 @dataclass
@@ -500,6 +503,9 @@ class WbcBuilder:
             lb[ts.start + 1] = 0.0  # t_z >= 0: fans push one way
             if self.gimbal == 0.0:
                 lb[ts.start] = ub[ts.start] = 0.0
+            elif refs.hold_gimbals:  # no new tilt: the horizontal thrust only decays (t = beta t_prev stays feasible)
+                x = beta * abs(float(prev[j, 0])) + 1e-6
+                lb[ts.start], ub[ts.start] = -x, x
             if not cfg.use_thrusters or not self.fan_enabled[j]:
                 lb[ts] = ub[ts] = 0.0
 
