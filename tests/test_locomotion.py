@@ -233,9 +233,10 @@ def test_a_dead_fan_is_found_within_tens_of_milliseconds():
     assert m["detected_after_s"] is not None and m["detected_after_s"] < 0.05, m
 
 
-def test_the_default_thruster_failure_is_survived():
-    """The left fan stops at 3 s while walking; the robot stands on (MuJoCo's state: no fall 3 s later).
-    Other failure times still fall (docs/scenarios/thruster-failure.md): this guards the default case."""
+def test_the_default_thruster_failure_is_found_and_the_robot_still_up_3_s_later():
+    """The left fan stops at 3 s while walking: the failure is found from the measured thrust within 50 ms, and 3 s
+    later the robot is up (MuJoCo's state). Since session 6 this default run falls later, at 6.3 s, 1.4 s into its
+    stand; about one failure time in five still falls (docs/scenarios/thruster-failure.md)."""
     m = scenarios.run("thruster-failure", {}, duration=6.0).metrics
     assert m["limit_violations"] == 0
     assert m["detected_after_s"] is not None and m["detected_after_s"] < 0.05, m

@@ -359,6 +359,16 @@ def test_held_gimbals_let_the_horizontal_thrust_only_decay(robot, native):
             assert np.all(np.abs(sol.thrust[:, 0]) <= bound + 1e-9), sol.thrust
         else:
             assert np.all(np.abs(sol.thrust[:, 0]) > bound + 0.05), sol.thrust
+    # with a slew the tilt may grow, by at most gimbal_hold_slew dt a tick
+    config.gimbal_hold_slew = 20.0
+    builder = WbcBuilder(robot, config, native=None if native else False)
+    refs.hold_gimbals = True
+    sol = WbcSolver().solve(builder.build(state, refs))
+    assert sol.ok, sol.diagnosis
+    bound = builder.beta * np.abs(prev[:, 0]) + 20.0 * config.dt + 1e-6
+    assert np.all(np.abs(sol.thrust[:, 0]) <= bound + 1e-9) and np.abs(sol.thrust[1, 0]) > 0.5 * bound[1], sol.thrust
+    with pytest.raises(ParameterError, match="gimbal_hold_slew"):
+        WbcConfig(gimbal_hold_slew=-1.0)
 
 
 def test_a_foot_in_the_air_stays_on_its_spring_stop(robot):

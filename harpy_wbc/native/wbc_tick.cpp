@@ -149,7 +149,7 @@ struct Config {
   std::vector<int> act_v, act_q, spring_v, spring_q, dyn_order;
   Vec tau_max, q_lower, q_upper, v_max, chord_cos;
   double damping = 0, k_s = 0, c_s = 0, f0 = 0, t_max = 0, gimbal = 0, beta = 0, mu_eff = 0, mass = 0;
-  double dt = 0.002, min_normal_force = 0, max_normal_force = 0, joint_limit_horizon = 0.02;
+  double dt = 0.002, gimbal_hold_slew = 0, min_normal_force = 0, max_normal_force = 0, joint_limit_horizon = 0.02;
   double min_collective_thrust = 0.0;
   bool use_thrusters = true;
   double com_kp = 0, com_kd = 0, torso_kp = 0, torso_kd = 0, swing_kp = 0, swing_kd = 0, posture_kp = 0,
@@ -411,7 +411,7 @@ struct Builder {
       if (c.gimbal == 0.0) {
         lb[ts] = ub[ts] = 0.0;
       } else if (r[R_HOLD_GIMBALS] > 0.5) {  // no new tilt: the horizontal thrust only decays
-        const double x = beta * std::abs(prev[j][0]) + 1e-6;
+        const double x = beta * std::abs(prev[j][0]) + c.gimbal_hold_slew * c.dt + 1e-6;
         lb[ts] = -x;
         ub[ts] = x;
       }
@@ -590,7 +590,7 @@ PYBIND11_MODULE(_wbc_tick, m) {
 #define FIELD(name) .def_readwrite(#name, &Config::name)
       FIELD(act_v) FIELD(act_q) FIELD(spring_v) FIELD(spring_q) FIELD(dyn_order) FIELD(tau_max) FIELD(q_lower)
       FIELD(q_upper) FIELD(v_max) FIELD(chord_cos) FIELD(damping) FIELD(k_s) FIELD(c_s) FIELD(f0) FIELD(t_max)
-      FIELD(gimbal) FIELD(beta) FIELD(mu_eff) FIELD(mass) FIELD(dt) FIELD(min_normal_force) FIELD(max_normal_force)
+      FIELD(gimbal) FIELD(beta) FIELD(mu_eff) FIELD(mass) FIELD(dt) FIELD(gimbal_hold_slew) FIELD(min_normal_force) FIELD(max_normal_force)
       FIELD(joint_limit_horizon) FIELD(min_collective_thrust) FIELD(use_thrusters) FIELD(com_kp)
       FIELD(com_kd) FIELD(torso_kp) FIELD(torso_kd) FIELD(swing_kp) FIELD(swing_kd) FIELD(posture_kp) FIELD(posture_kd)
       FIELD(angular_momentum_kd) FIELD(contact_kv) FIELD(spring_kd) FIELD(w_contact) FIELD(w_com) FIELD(w_torso)

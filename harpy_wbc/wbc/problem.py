@@ -19,7 +19,7 @@ actuated rows give :math:`\tau(x)`.
 :math:`|t_x| \le \tan\gamma\, t_z`, its magnitude below the fan's reachable maximum (chords of the circle,
 an inner approximation) and, along the previous thrust direction, above its reachable minimum (the
 first-order spin-up lag bounds how fast thrust changes: :math:`T_{next} = \beta T + (1 - \beta) T_{cmd}`,
-:math:`\beta = e^{-\Delta t/\tau}`); with ``hold_gimbals``, :math:`|t_x| \le \beta |t_{x,prev}|` (no new tilt); optionally, while a foot is down, the fans' vertical thrust at most a
+:math:`\beta = e^{-\Delta t/\tau}`); with ``hold_gimbals``, :math:`|t_x| \le \beta |t_{x,prev}| + \dot t_{slew} \Delta t` (the tilt held); optionally, while a foot is down, the fans' vertical thrust at most a
 fraction of the weight; actuated joint accelerations that keep each joint in range over a short
 horizon and below its speed limit; a spring on its stop (:math:`s < 1` mm) has :math:`\lambda \ge 0`,
 :math:`\ddot s \ge 0` (:math:`= 0` for a foot in the air), otherwise :math:`\lambda = 0`.
@@ -119,12 +119,15 @@ class WbcConfig:
     joint_limit_horizon: float = 0.02
     use_gimbal: bool = True
     use_thrusters: bool = True
+    gimbal_hold_slew: float = 0.0  # N/s: with ``References.hold_gimbals``, how fast a fan's horizontal thrust may grow
     max_thrust_fraction: float = 1.0  # in contact, the fans may carry at most this fraction of the weight
     min_collective_thrust: float = 0.0  # N: the fans' vertical thrust together at least this (as the lag allows)
 
     def __post_init__(self):
         if not 0.0 <= self.friction_margin < 1.0:
             raise ParameterError(f"friction_margin must be in [0, 1), got {self.friction_margin!r}")
+        if not (math.isfinite(self.gimbal_hold_slew) and self.gimbal_hold_slew >= 0.0):
+            raise ParameterError(f"gimbal_hold_slew must be >= 0 N/s, got {self.gimbal_hold_slew!r}")
         if not 0.0 <= self.torque_margin < 1.0:
             raise ParameterError(f"torque_margin must be in [0, 1), got {self.torque_margin!r}")
         for name, w in self.weights.items():
@@ -147,8 +150,9 @@ class References:
         thrust_ref: per thruster, a (t_x, t_z) thrust plan to track (the MPC's), or None.
         max_thrust_fraction: this tick's cap on the fans' share of the weight with a foot down (None: the config's).
         thrust_effort: this tick's ``thrust_effort`` weight (None: the config's), e.g. lower in a flight phase.
-        hold_gimbals: no new gimbal tilt this tick: each fan's horizontal thrust at most ``beta |t_x,prev|`` (it can
-            only decay with the fan's lag), e.g. while one fan is left and its tilt would push the body.
+        hold_gimbals: hold the gimbals' tilt this tick: each fan's horizontal thrust at most ``beta |t_x,prev|`` plus
+            ``gimbal_hold_slew dt`` (it decays with the fan's lag and grows slowly), e.g. while one fan is left and its
+            tilt would push the body.
     """
 
     com: np.ndarray
@@ -318,7 +322,7 @@ class WbcBuilder:
         c.damping = float(self.damping)
         c.k_s, c.c_s, c.f0 = (float(x) for x in self.spring)
         c.t_max, c.gimbal, c.beta, c.mu_eff, c.mass = float(self.t_max), float(self.gimbal), self.beta, self.mu_eff, self.mass
-        for name in ("dt", "min_normal_force", "max_normal_force", "joint_limit_horizon", "min_collective_thrust",
+        for name in ("dt", "gimbal_hold_slew", "min_normal_force", "max_normal_force", "joint_limit_horizon", "min_collective_thrust",
                      "use_thrusters", "com_kp", "com_kd", "torso_kp", "torso_kd", "swing_kp", "swing_kd", "posture_kp",
                      "posture_kd", "angular_momentum_kd", "contact_kv", "spring_kd"):
             setattr(c, name, getattr(cfg, name))
@@ -503,8 +507,8 @@ class WbcBuilder:
             lb[ts.start + 1] = 0.0  # t_z >= 0: fans push one way
             if self.gimbal == 0.0:
                 lb[ts.start] = ub[ts.start] = 0.0
-            elif refs.hold_gimbals:  # no new tilt: the horizontal thrust only decays (t = beta t_prev stays feasible)
-                x = beta * abs(float(prev[j, 0])) + 1e-6
+            elif refs.hold_gimbals:  # the horizontal thrust decays with the lag, grows at most at the slew (t = beta t_prev stays feasible)
+                x = beta * abs(float(prev[j, 0])) + cfg.gimbal_hold_slew * cfg.dt + 1e-6
                 lb[ts.start], ub[ts.start] = -x, x
             if not cfg.use_thrusters or not self.fan_enabled[j]:
                 lb[ts] = ub[ts] = 0.0
