@@ -3,7 +3,8 @@
 
     .venv/bin/python benchmarks/thruster_failure_sweep.py            # 28 runs of 10 s, about 1 min on 2 cores
 
-Prints one row per (reaction, fan): for each failure time "ok" or how long after the failure it fell.
+Prints one row per (reaction, fan): for each failure time "ok" or how long after the failure it fell (``--detail``:
+and, standing, whether and when it stood first).
 
 The docs' figures (docs/scenarios/thruster-failure.md) come from three sets of times, each both fans and both
 reactions: ``--times`` the grid plus 2.125-5.375 s every 0.25 s (session 5's), 2.0625-5.3125 s and 2.1875-5.4375 s
@@ -25,7 +26,7 @@ TIMES = (2.0, 2.5, 3.0, 3.5, 4.0, 4.5, 5.0)
 def _run(job):
     reaction, fan, t, extra = job
     m = scenarios.run("thruster-failure", {**extra, "fail": fan, "fail_time": t, "reaction": reaction}, duration=10.0).metrics
-    return reaction, fan, t, m["fall_time_s"], m.get("distance_after_failure_m")
+    return reaction, fan, t, m["fall_time_s"], m.get("stood_after_s")
 
 
 def main() -> None:
@@ -34,6 +35,8 @@ def main() -> None:
     parser.add_argument("--reactions", default="stand,legs", help="comma-separated reactions to sweep")
     parser.add_argument("--times", default=",".join(str(t) for t in TIMES), help="comma-separated failure times (s)")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="another scenario key")
+    parser.add_argument("--detail", action="store_true",
+                        help="a fall's cell also says whether it stood first: 'stood 1.9 s, fell 3.3 s' or 'never stood'")
     args = parser.parse_args()
     extra = dict(item.split("=", 1) for item in args.set)
     reactions = tuple(args.reactions.split(","))
@@ -47,10 +50,13 @@ def main() -> None:
     for reaction in reactions:
         for fan in ("left", "right"):
             cells = []
-            for r, f, t, fall, dist in results:
+            for r, f, t, fall, stood in results:
                 if (r, f) == (reaction, fan):
                     survived += fall is None
-                    cells.append("ok" if fall is None else f"{fall - t:.1f} s")
+                    cell = "ok" if fall is None else f"{fall - t:.1f} s"
+                    if args.detail and fall is not None and r == "stand":
+                        cell = "never stood, fell " + cell if stood is None else f"stood {stood:.1f} s, fell {cell}"
+                    cells.append(cell)
             print(f"| {reaction}, {fan} | " + " | ".join(cells) + " |")
     print(f"survived: {survived} of {len(jobs)}")
 

@@ -252,6 +252,7 @@ def test_one_fan_stands_the_robot_on_a_line_of_feet(fan, fail_time):
                                                         duration=fail_time + 5.0))
     assert m["limit_violations"] == 0
     assert not m["fell"], m
+    assert m["stood_after_s"] is not None and m["detected_after_s"] < m["stood_after_s"] < 4.0, m
     alive, dead = (1, 0) if fan == "left" else (0, 1)
     after, last = log.t > fail_time + 1.0, log.t > fail_time + 4.0
     assert np.all(log.thrust[after, dead] == 0.0)

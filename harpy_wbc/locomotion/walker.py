@@ -199,6 +199,7 @@ class Walker:
         self._stand_com: np.ndarray | None = None
         self.steps = 0
         self._halted = False
+        self.halt_time: float | None = None  # s, when the robot stood (``halt``: the first touchdown that can stand)
         self._failure_time: float | None = None  # when a fan failure was found (s)
         self._failure_thrust: float | None = None  # the fans' thrust then (N), where the other fan's ramp starts
         self.touchdowns: list[dict] = []  # per touchdown: time, side, planned and actual foot position (m)
@@ -510,6 +511,8 @@ class Walker:
                                         "actual": state.foot[f"{swing_side}_foot"]["position"][:2].copy(),
                                         "com": state.com[:2].copy(), "com_velocity": state.com_velocity[:2].copy()})
                 self._halted = c.halt and self._can_stand(state, failed)
+                if self._halted and self.halt_time is None:
+                    self.halt_time = t
                 self.stance, self.touchdown_time, self.phase = swing_side, t, "double"
                 contact[swing_side] = 0.0
                 swing_refs.pop(swing_side)

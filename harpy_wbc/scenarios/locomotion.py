@@ -265,7 +265,8 @@ def build_failure(params: dict, seed: int) -> ScenarioSetup:
         after = log.t >= params["fail_time"] + 1.0
         distance_after = float(log.q[-1, 0] - log.q[after, 0][0]) if after.any() else 0.0
         return {"failed_fan": side, "detected_after_s": None if found is None else round(found - params["fail_time"], 4),
-                "distance_after_failure_m": round(distance_after, 4)}
+                "distance_after_failure_m": round(distance_after, 4),
+                "stood_after_s": None if walk.halt_time is None else round(walk.halt_time - params["fail_time"], 4)}
 
     # one fan alone makes a roll torque a single point foot cannot hold (measured: with the other fan left on and
     # the same gait, the body drifts sideways at 0.7 m/s and falls 1.2 s after the failure; winding it down and
