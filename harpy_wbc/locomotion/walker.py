@@ -83,7 +83,6 @@ HALT_LIFT_FRACTION = 0.15  # standing on a line of feet, the fans lift at least 
 HALT_MAX_LIFT_FRACTION = 0.3  # ... and at most this (the gimbals' reach is tan(gamma) of it)
 HALT_COP_MARGIN = 0.02  # m: standing, the centre of pressure is planned this far inside the feet
 HALT_ENTRY_MARGIN = 0.04  # m: a stand begins only with the lateral capture point this far inside the feet
-HOLD_GIMBALS = True
 HALT_MAX_STAGGER = 0.08  # m: a stand begins only with the feet this close to side by side (along the heading)
 PUSH_COLLECTIVE_MARGIN = 1.3  # the gimbal cone is met by chords, and the fans lag: keep this much more lift
 
@@ -133,6 +132,7 @@ class WalkerConfig:
     on_fan_failure: dict | None = None  # WalkerConfig fields to switch to when a fan fails (a legs-first gait)
     halt: bool = False  # stand at the first touchdown whose feet can hold the robot (see Walker._can_stand)
     fan_ramp_down: float = 0.0  # s: after a fan fails, the other one's thrust is ramped to 0 over this (0: kept)
+    hold_gimbals_on_failure: bool = True  # after a fan fails, stepping: the QP may not tilt the gimbals further
     step_width: float | None = 0.1  # m, the feet's nominal lateral offset from the CoM; None: the stance's half-width
     double_support_gain: float = 15.0  # 1/s: in double support the CoM accelerates toward the commanded speed
     speed_integral_gain: float = 0.5  # 1/s: the speed handed to the MPC integrates the speed error
@@ -540,9 +540,9 @@ class Walker:
             if self._failure_thrust is None:
                 self._failure_thrust = float(np.sum(state.thrust))
             refs.max_thrust_fraction = ramp * self._failure_thrust / (self.robot.mass * 9.81) + 1e-3
-        # one fan left, stepping: its gimbal's tilt (the QP's yaw and pitch lever) would push the body along, a lunge
-        # of 0.7 m/s measured; its horizontal thrust may only decay (the stand, which needs the gimbal, comes back to it)
-        refs.hold_gimbals = self._failure_time is not None and HOLD_GIMBALS
+        # one fan left, stepping: its gimbal's tilt (the QP's yaw and pitch lever) would push the body along, lunges of
+        # 0.7-1.2 m/s measured; its horizontal thrust may only decay (the stand, which needs the gimbal, gets it back)
+        refs.hold_gimbals = self._failure_time is not None and c.hold_gimbals_on_failure
         push = 0.5 * self.push_force(f[0], f[1])  # N per fan, along the torso's x (level, heading yaw)
         refs.thrust_ref = np.array([[push, f[0]], [push, f[1]]]) + 0.5 * c.relief_thrust * np.array([[0.0, 1.0], [0.0, 1.0]])
         if self.terrain.slope_deg != 0.0:

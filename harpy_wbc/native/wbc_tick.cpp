@@ -410,7 +410,7 @@ struct Builder {
       lb[ts + 1] = 0.0;
       if (c.gimbal == 0.0) {
         lb[ts] = ub[ts] = 0.0;
-      } else if (r[R_HOLD_GIMBALS] > 0.5) {  // no new tilt: the horizontal thrust only decays
+      } else if (r[R_HOLD_GIMBALS] > 0.5) {  // the tilt held: it decays with the lag, grows at most at the slew
         const double x = beta * std::abs(prev[j][0]) + c.gimbal_hold_slew * c.dt + 1e-6;
         lb[ts] = -x;
         ub[ts] = x;

@@ -19,10 +19,11 @@ actuated rows give :math:`\tau(x)`.
 :math:`|t_x| \le \tan\gamma\, t_z`, its magnitude below the fan's reachable maximum (chords of the circle,
 an inner approximation) and, along the previous thrust direction, above its reachable minimum (the
 first-order spin-up lag bounds how fast thrust changes: :math:`T_{next} = \beta T + (1 - \beta) T_{cmd}`,
-:math:`\beta = e^{-\Delta t/\tau}`); with ``hold_gimbals``, :math:`|t_x| \le \beta |t_{x,prev}| + \dot t_{slew} \Delta t` (the tilt held); optionally, while a foot is down, the fans' vertical thrust at most a
-fraction of the weight; actuated joint accelerations that keep each joint in range over a short
-horizon and below its speed limit; a spring on its stop (:math:`s < 1` mm) has :math:`\lambda \ge 0`,
-:math:`\ddot s \ge 0` (:math:`= 0` for a foot in the air), otherwise :math:`\lambda = 0`.
+:math:`\beta = e^{-\Delta t/\tau}`); with ``hold_gimbals``, :math:`|t_x| \le \beta |t_{x,prev}| + \dot t_{slew} \Delta t`
+(the tilt held); optionally, while a foot is down, the fans' vertical thrust at most a fraction of the weight;
+actuated joint accelerations that keep each joint in range over a short horizon and below its speed limit; a
+spring on its stop (:math:`s < 1` mm) has :math:`\lambda \ge 0`, :math:`\ddot s \ge 0` (:math:`= 0` for a foot in
+the air), otherwise :math:`\lambda = 0`.
 
 **Tasks** (weighted least squares :math:`w \|A x - b\|^2`, each named): ``contact_<side>``: a foot
 in contact keeps its contact point still, :math:`J_c \dot v + \dot J_c v = -k_v v_t` (its tangential velocity
