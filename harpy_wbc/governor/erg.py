@@ -36,8 +36,9 @@ import numpy as np
 from scipy.linalg import solve_continuous_lyapunov
 
 from harpy_wbc.errors import ParameterError
+from harpy_wbc.kinematics.leg import SIDES
 from harpy_wbc.model.robot import HarpyModel
-from harpy_wbc.wbc.problem import MIN_CONTACT_WEIGHT, References, WbcConfig
+from harpy_wbc.wbc.problem import References, WbcConfig
 from harpy_wbc.wbc.state import RobotState
 
 GRAVITY = 9.81
@@ -92,8 +93,7 @@ class ComGovernor:
 
     def admissible(self, r: np.ndarray, state: RobotState, refs: References) -> np.ndarray:
         """``r`` clipped to the static admissible box over the feet in contact."""
-        points = [state.foot[f"{side}_foot"]["position"] for side in ("left", "right")
-                  if refs.contact.get(side, 0.0) >= MIN_CONTACT_WEIGHT]
+        points = [state.foot[f"{SIDES[i]}_foot"]["position"] for i in refs.feet_in_contact()]
         if not points:
             return r.copy()
         ys = [float(p[1]) for p in points]

@@ -171,6 +171,11 @@ class References:
     thrust_effort: float | None = None
     hold_gimbals: bool = False
 
+    def feet_in_contact(self) -> list[int]:
+        """Indices (into ``SIDES``) of the feet whose contact weight makes them active (at least
+        :data:`MIN_CONTACT_WEIGHT`)."""
+        return [i for i, side in enumerate(SIDES) if self.contact.get(side, 0.0) >= MIN_CONTACT_WEIGHT]
+
 
 @dataclass
 class WbcProblem:
@@ -398,8 +403,7 @@ class WbcBuilder:
             self._setup_native()
         n_rows = self._native_builder.build_refs(s.native, refs, self.config.max_thrust_fraction, self.fan_enabled[0],
                                                  self.fan_enabled[1])
-        contact = refs.contact
-        tasks, expected = self._layout(refs, [i for i, side in enumerate(SIDES) if contact.get(side, 0.0) >= MIN_CONTACT_WEIGHT])
+        tasks, expected = self._layout(refs, refs.feet_in_contact())
         if n_rows != expected:
             raise RuntimeError(f"the C++ builder wrote {n_rows} task rows, the layout has {expected}")
         problem = self._native_problem
@@ -508,7 +512,7 @@ class WbcBuilder:
             lb[ts.start + 1] = 0.0  # t_z >= 0: fans push one way
             if self.gimbal == 0.0:
                 lb[ts.start] = ub[ts.start] = 0.0
-            elif refs.hold_gimbals:  # the horizontal thrust decays with the lag, grows at most at the slew (t = beta t_prev stays feasible)
+            elif refs.hold_gimbals:  # the tilt decays with the lag, grows at most at the slew (beta t_prev stays feasible)
                 x = beta * abs(float(prev[j, 0])) + cfg.gimbal_hold_slew * cfg.dt + 1e-6
                 lb[ts.start], ub[ts.start] = -x, x
             if not cfg.use_thrusters or not self.fan_enabled[j]:
