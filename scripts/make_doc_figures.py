@@ -24,7 +24,7 @@ RUNS = {  # name: (scenario, overrides, duration or None for the scenario's own)
     "jump": ("jump", {"obstacle_height_m": 1.0}, None),
     "push": ("push", {"impulse_ns": 3.0}, None),
     "lunar": ("lunar", {"gravity_fraction": 0.17}, 6.0),
-    "thruster-failure": ("thruster-failure", {"fail": "left", "fail_time": 3.5}, 10.0),  # the default (3 s) falls at 6.3 s
+    "thruster-failure": ("thruster-failure", {"fail": "left"}, 10.0),  # the default: the left fan at 3 s
 }
 
 

@@ -21,6 +21,8 @@ def test_walker_config_rejects_bad_values():
         WalkerConfig(swing_time=0.0)
     with pytest.raises(ParameterError, match="first_stance"):
         WalkerConfig(first_stance="middle")
+    with pytest.raises(ParameterError, match="yaw_rate_gain"):
+        WalkerConfig(yaw_rate_gain=0.0)
 
 
 def test_fans_behind_the_com_shift_the_pivot_back():
@@ -193,6 +195,18 @@ def test_the_legs_alone_recover_a_sideways_push():
     assert m["recovered"] and m["success"], m
 
 
+def test_walking_on_the_legs_alone_takes_the_legs_only_gait():
+    """``walk --set thrusters=off`` used the fans' 0.25 s swings and fell within 5 s stepping in place; with the walk's
+    default ``swing_time`` (0: the gait's own) it now steps on the legs-only gait's 0.22 s swings and stays up (MuJoCo's
+    state), and a swing time below the range is refused by name."""
+    m = scenarios.run("walk", {"thrusters": False, "speed": 0.0}, duration=8.0).metrics
+    _check_common(m)
+    assert m["thrust_energy_j"] == 0.0
+    assert m["success"] and not m["fell"] and m["steps"] > 25, m
+    with pytest.raises(ParameterError, match="swing_time"):
+        scenarios.run("walk", {"swing_time": 0.1}, duration=0.1)
+
+
 def test_the_disturbance_observer_does_not_learn_an_impulse():
     """A 1 N s push is a 0.25 m/s velocity step in one tick: a lasting-force observer would read 125 m/s^2 for a
     tick; the walker's estimate must not move, while a small steady residual is still learnt."""
@@ -233,14 +247,14 @@ def test_a_dead_fan_is_found_within_tens_of_milliseconds():
     assert m["detected_after_s"] is not None and m["detected_after_s"] < 0.05, m
 
 
-def test_the_default_thruster_failure_is_found_and_the_robot_still_up_3_s_later():
-    """The left fan stops at 3 s while walking: the failure is found from the measured thrust within 50 ms, and 3 s
-    later the robot is up (MuJoCo's state). Since session 6 this default run falls later, at 6.3 s, 1.4 s into its
-    stand; about one failure time in five still falls (docs/scenarios/thruster-failure.md)."""
-    m = scenarios.run("thruster-failure", {}, duration=6.0).metrics
+def test_the_default_thruster_failure_is_found_and_survived():
+    """The left fan stops at 3 s while walking: the failure is found from the measured thrust within 50 ms, the robot
+    stands and is up at the end of the scenario's 10 s (MuJoCo's state). This run fell at 6.3 s in session 6; about
+    one failure case in nine still falls (docs/scenarios/thruster-failure.md)."""
+    m = scenarios.run("thruster-failure", {}, duration=10.0).metrics
     assert m["limit_violations"] == 0
     assert m["detected_after_s"] is not None and m["detected_after_s"] < 0.05, m
-    assert m["success"] and not m["fell"], m
+    assert m["success"] and not m["fell"] and m["stood_after_s"] is not None, m
 
 
 @pytest.mark.parametrize("fan, fail_time", [("left", 3.5), ("right", 2.0)])
@@ -275,6 +289,20 @@ def test_after_a_fan_failure_the_survivors_gimbal_does_not_push_the_body(fail_ti
     pushing = np.abs(log.thrust[:, 0] * np.sin(log.gimbal_cmd[:, 0]))[window]  # N, the left fan's horizontal thrust
     assert np.all(pushing <= pushing[0] + 1e-6), (pushing[0], pushing.max())
     assert np.max(log.v[(log.t > fail_time) & (log.t < fail_time + 1.5), 0]) < 0.6
+
+
+@pytest.mark.parametrize("fan, fail_time, duration", [("right", 3.125, 9.0), ("left", 2.5, 7.5)])
+def test_on_the_legs_alone_after_a_fan_failure_the_robot_walks_on(fan, fail_time, duration):
+    """Two failure times that fell before the yaw-rate law of the legs-only gait (session 7; 2.4 and 5.1 s after the
+    failure): the survivor winds down and the robot walks on at half speed on its legs (MuJoCo's state: no fall, the
+    fans give nothing from 1 s after the failure, the CoM still moves forward at about 0.15 m/s at the end)."""
+    m, log = (lambda r: (r.metrics, r.log))(scenarios.run(
+        "thruster-failure", {"fail": fan, "fail_time": fail_time, "reaction": "legs"}, duration=duration))
+    assert m["limit_violations"] == 0
+    assert not m["fell"], m
+    assert np.all(log.thrust[log.t > fail_time + 1.0] < 0.1)
+    assert m["distance_after_failure_m"] > 0.5, m
+    assert 0.1 < np.mean(log.v[log.t > duration - 2.0, 0]) < 0.2
 
 
 def test_locomotion_scenarios_reject_bad_keys():

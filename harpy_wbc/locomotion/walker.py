@@ -31,6 +31,17 @@ Each tick :class:`Walker` turns the measured state into :class:`~harpy_wbc.wbc.p
   short at 0.5 m/s without it, from the landing impacts the LIP does not model) is integrated out, as a
   cruise control would.
 * **Torso** level with yaw ``heading``; thrust tracked from the MPC's plan.
+* **Yaw without fans** (``yaw_rate_gain``). The centroidal yaw momentum changes by
+  :math:`\tau_z = (p - c)_x f_y - (p - c)_y f_x`; on one point foot the pendulum's force :math:`f = m\omega^2 (c - p)`
+  is parallel to :math:`c - p`, so :math:`\tau_z = 0`: without fans only a double support (the feet's forces across
+  their 0.2 m) turns the body, and the legs-only gait's lasts 30 ms. There the QP's orientation PD (150 1/s^2 on
+  the yaw error) asks for the whole correction at once. With ``yaw_rate_gain`` :math:`K` the QP is asked for a yaw
+  rate instead, :math:`\omega_{z,ref} = -K\,(\psi - \psi_{heading})`, with no yaw stiffness (the reference's yaw
+  is the measured one), approached at the QP's damping (25 1/s). Measured stepping in place on the legs
+  (``benchmarks/legs_only_yaw.py``, 20 s): the double supports reverse the yaw momentum either way (the sway's
+  lateral forces act on staggered feet too), but into a larger one in 6 of 21 with the PD and 1 of 21 with
+  :math:`K = 3` 1/s; the yaw rate is 0.47 rad/s rms instead of 0.61 and the momentum 0.038 N m s instead of
+  0.047, while the yaw's range grows from 20 to 26 deg (no stiffness holds it).
 * **Friction in the plan** (``plan_friction`` :math:`\mu`): the pendulum's foot force leans
   :math:`F_x / F_z = (c - p')/z_c - \tan\phi` from the vertical (heading frame, :math:`p'` the effective pivot). On
   ground rising at :math:`\theta` along the heading, the friction cone about its normal allows
@@ -133,6 +144,7 @@ class WalkerConfig:
     halt: bool = False  # stand at the first touchdown whose feet can hold the robot (see Walker._can_stand)
     fan_ramp_down: float = 0.0  # s: after a fan fails, the other one's thrust is ramped to 0 over this (0: kept)
     hold_gimbals_on_failure: bool = True  # after a fan fails, stepping: the QP may not tilt the gimbals further
+    yaw_rate_gain: float | None = None  # 1/s: stepping, ask the QP for the yaw rate -gain x yaw error (module doc); None: PD
     step_width: float | None = 0.1  # m, the feet's nominal lateral offset from the CoM; None: the stance's half-width
     double_support_gain: float = 15.0  # 1/s: in double support the CoM accelerates toward the commanded speed
     speed_integral_gain: float = 0.5  # 1/s: the speed handed to the MPC integrates the speed error
@@ -152,6 +164,8 @@ class WalkerConfig:
             raise ParameterError(f"walking speed must be within +/-2 m/s, got {self.speed!r}")
         if self.first_stance not in SIDES:
             raise ParameterError(f"first_stance must be left or right, got {self.first_stance!r}")
+        if self.yaw_rate_gain is not None and not (math.isfinite(self.yaw_rate_gain) and self.yaw_rate_gain > 0):
+            raise ParameterError(f"yaw_rate_gain must be > 0 1/s (or None), got {self.yaw_rate_gain!r}")
         if self.plan_friction is not None and not self.plan_friction > 0:
             raise ParameterError(f"plan_friction must be > 0, got {self.plan_friction!r}")
         if self.push_margin is not None and not (self.plan_friction is not None and 0.0 <= self.push_margin < 0.5):
@@ -548,5 +562,18 @@ class Walker:
         if self.terrain.slope_deg != 0.0:
             refs.contact_rotation = {side: self.terrain.normal_rotation(*state.foot[f"{side}_foot"]["position"][:2])
                                      for side in SIDES}
+        if c.yaw_rate_gain is not None:
+            self._yaw_rate_refs(refs, state)
         self.log = {"phase": 1.0 if self.phase == "swing" else 2.0}
         return refs
+
+    def _yaw_rate_refs(self, refs: References, state: RobotState) -> None:
+        """Ask for the yaw rate ``-yaw_rate_gain * (yaw - heading)`` (rad/s) with no yaw stiffness: the reference
+        rotation is level at the measured yaw (see the module doc). The rate is about the base's z axis, which is
+        the world's to within the torso's roll and pitch (a few degrees)."""
+        R = state.base_rotation
+        yaw = math.atan2(R[1, 0], R[0, 0])
+        error = (yaw - self.cfg.heading + math.pi) % (2.0 * math.pi) - math.pi
+        cy, sy = math.cos(yaw), math.sin(yaw)
+        refs.base_rotation = np.array([[cy, -sy, 0.0], [sy, cy, 0.0], [0.0, 0.0, 1.0]])
+        refs.base_angular_velocity = np.array([0.0, 0.0, -self.cfg.yaw_rate_gain * error])

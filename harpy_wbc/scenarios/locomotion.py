@@ -16,6 +16,7 @@ from typing import Callable
 
 import numpy as np
 
+from harpy_wbc.errors import ParameterError
 from harpy_wbc.governor.erg import ComGovernor
 from harpy_wbc.locomotion.walker import Walker, WalkerConfig, push_angle, push_collective_fraction
 from harpy_wbc.model.robot import load_harpy
@@ -34,6 +35,12 @@ START_TIME = 0.5  # s: the robot stands (and shifts its weight) before its first
 # 6-fold), the walks' width, the 80 ms foothold freeze (see docs/scenarios/push.md for the sweep)
 LEGS_ONLY_GAIT = {"swing_time": 0.22, "double_support_time": 0.03, "step_width": 0.10, "double_support_gain": 5.0,
                   "freeze_time": 0.08, "approach_height": 0.0}
+# after a fan failure the survivor winds down and no fan is left to turn the body: its yaw is steered by a rate, not
+# held by the orientation PD (Walker's module doc). Measured on 252 failure cases: 222 survive instead of 200. On the
+# legs alone pushed (96 cases) it made no difference (66 recovered instead of 67), so the push baseline keeps the PD
+# (docs/scenarios/thruster-failure.md)
+YAW_RATE_GAIN = 3.0  # 1/s
+AFTER_FAN_FAILURE = {"yaw_rate_gain": YAW_RATE_GAIN}
 
 
 class StandPhaseGovernor:
@@ -155,8 +162,13 @@ def build_walk(params: dict, seed: int) -> ScenarioSetup:
     # of CoM height all did)
     lowering = WALK_LOWERING_PER_SPEED * max(abs(params["speed"]) - 0.5, 0.0)
     share = walk_thrust_share(params["thrust_share"], params["speed"])
-    return walking_setup(params, seed, walker={"speed": params["speed"], "heading": heading,
-                                               "swing_time": params["swing_time"], "com_lowering": lowering},
+    walker = {"speed": params["speed"], "heading": heading, "com_lowering": lowering}
+    # 0: the gait's own swing (the legs alone need their quicker one: with the fans' 0.25 s they fell within 5 s)
+    if params["swing_time"] > 0:
+        if params["swing_time"] < 0.2:
+            raise ParameterError(f"walk swing_time must be 0 (the gait's own) or within 0.2 .. 0.6 s, got {params['swing_time']!r}")
+        walker["swing_time"] = params["swing_time"]
+    return walking_setup(params, seed, walker=walker,
                          thrusters=params["thrusters"], thrust_share=share, success=success,
                          travel=(math.cos(heading), math.sin(heading)),
                          extra=lambda log, walk, controller: {"thrust_share_used": round(share, 3)})
@@ -168,7 +180,8 @@ WALK = Scenario(
     keys=(
         Key("speed", 0.5, "commanded walking speed along the heading (m/s)", 0.0, 1.5),
         Key("heading_deg", 0.0, "direction of the walk and of the torso (deg, 0 = +x)", -180.0, 180.0),
-        Key("swing_time", 0.25, "duration of a swing (s); a double support of 0.05 s follows each", 0.2, 0.6),
+        Key("swing_time", 0.0, "duration of a swing (s), 0.2 .. 0.6; 0: the gait's own, 0.25 s and a 0.05 s double "
+            "support with the fans, 0.22 s and 0.03 s on the legs alone", 0.0, 0.6),
         Key("thrust_share", 0.3, "the MPC's fans may carry at most this fraction of the weight (at least "
             "0.2 + (speed - 0.7 m/s) / 3, at most 0.4 so: see thrust_share_used in the metrics)", 0.0, 0.9),
         Key("thrusters", True, "off: legs and capture point alone"),
@@ -274,10 +287,10 @@ def build_failure(params: dict, seed: int) -> ScenarioSetup:
     # so ``reaction=stand`` stops at the next double support and stands, the other fan's gimbal holding the
     # sagittal plane; ``reaction=legs`` winds the other fan down and walks on the legs alone, at half speed
     if params["reaction"] == "stand":
-        walker = {"speed": params["speed"], "on_fan_failure": {"halt": True, "speed": 0.0},
+        walker = {"speed": params["speed"], "on_fan_failure": {**AFTER_FAN_FAILURE, "halt": True, "speed": 0.0},
                   "fan_ramp_down": params["other_fan_ramp_s"]}
     else:
-        walker = {"speed": params["speed"], "on_fan_failure": {**LEGS_ONLY_GAIT, "speed": 0.5 * params["speed"]},
+        walker = {"speed": params["speed"], "on_fan_failure": {**LEGS_ONLY_GAIT, **AFTER_FAN_FAILURE, "speed": 0.5 * params["speed"]},
                   "fan_ramp_down": params["other_fan_ramp_s"]}
     return walking_setup(params, seed, walker=walker, fail=(side, params["fail_time"]), extra=extra)
 
