@@ -5,6 +5,10 @@
 
 For each impulse, the share of (direction, push time) cases recovered, with the fans and with the legs
 alone; then the largest impulse recovered in every case and in most cases (at least 3 of 4), and their ratio.
+
+``--legs-yaw-rate-gain 3`` runs the legs alone with the yaw-rate law of the fan-failure reactions (session 7), and
+``--directions``, ``--times``, ``--legs-only`` widen or narrow the set: the docs' 64-case comparison is the 1 and 2 N s rows
+of ``--legs-only --directions -135,-90,-45,0,45,90,135,180 --times 3.0,3.075,3.15,3.225``, each gain.
 """
 
 from __future__ import annotations
@@ -19,6 +23,13 @@ PUSH_TIMES = (3.0, 3.15)  # s: two phases of the 0.25-0.3 s steps
 IMPULSES = {True: (1.0, 2.0, 3.0, 4.0, 6.0), False: (0.5, 1.0, 2.0, 3.0)}
 
 
+def _use_yaw_rate_gain(gain):
+    """Worker set-up: the legs-only gait with this yaw-rate gain (None: the orientation PD, the baseline)."""
+    from harpy_wbc.scenarios import locomotion
+
+    locomotion.LEGS_ONLY_GAIT["yaw_rate_gain"] = gain
+
+
 def _run(job):
     fans, impulse, direction, push_time = job
     m = scenarios.run("push", {"impulse_ns": impulse, "thrusters": fans, "direction_deg": direction,
@@ -29,13 +40,20 @@ def _run(job):
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--legs-yaw-rate-gain", type=float, default=None, help="the legs alone steer the yaw by this rate gain (1/s)")
+    parser.add_argument("--directions", default=",".join(f"{d:g}" for d in DIRECTIONS), help="comma-separated (deg)")
+    parser.add_argument("--times", default=",".join(f"{t:g}" for t in PUSH_TIMES), help="comma-separated push times (s)")
+    parser.add_argument("--legs-only", action="store_true", help="only the legs-alone runs")
     args = parser.parse_args()
-    jobs = [(f, i, d, t) for f in (True, False) for i in IMPULSES[f] for d in DIRECTIONS for t in PUSH_TIMES]
-    with ProcessPoolExecutor(args.workers) as pool:
+    directions = [float(d) for d in args.directions.split(",")]
+    times = [float(t) for t in args.times.split(",")]
+    sides = (False,) if args.legs_only else (True, False)
+    jobs = [(f, i, d, t) for f in sides for i in IMPULSES[f] for d in directions for t in times]
+    with ProcessPoolExecutor(args.workers, initializer=_use_yaw_rate_gain, initargs=(args.legs_yaw_rate_gain,)) as pool:
         results = list(pool.map(_run, jobs))
-    cases = len(DIRECTIONS) * len(PUSH_TIMES)
+    cases = len(directions) * len(times)
     every, most = {}, {}
-    for fans in (True, False):
+    for fans in sides:
         label = "fans and legs" if fans else "legs alone"
         every[fans] = most[fans] = 0.0
         all_so_far = most_so_far = True  # every smaller impulse met the bar too
@@ -50,6 +68,8 @@ def main() -> None:
                 every[fans] = impulse
             if most_so_far:
                 most[fans] = impulse
+    if args.legs_only:
+        return
     for name, table in (("in every case", every), ("in at least 3 of 4 cases", most)):
         ratio = table[True] / table[False] if table[False] > 0 else float("inf")
         print(f"largest impulse recovered {name}: fans {table[True]} N s, legs alone {table[False]} N s, ratio {ratio:.1f}")
