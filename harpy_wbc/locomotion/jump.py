@@ -136,10 +136,8 @@ class JumpWalker(Walker):
         a_x = acc[0] + FLIGHT_KP * (com[0] - state.com[0]) + FLIGHT_KD * (vel[0] - state.com_velocity[0])
         up = GRAVITY + acc[2]
         pitch = min(max(math.atan2(a_x, max(up, 1.0)), -MAX_PITCH), MAX_PITCH)
-        ch, sh = math.cos(self.cfg.heading), math.sin(self.cfg.heading)
         cp, sp = math.cos(pitch), math.sin(pitch)
-        rotation = np.array([[ch, -sh, 0.0], [sh, ch, 0.0], [0.0, 0.0, 1.0]]) @ np.array([[cp, 0.0, sp], [0.0, 1.0, 0.0],
-                                                                                          [-sp, 0.0, cp]])
+        rotation = self.base_rotation @ np.array([[cp, 0.0, sp], [0.0, 1.0, 0.0], [-sp, 0.0, cp]])  # heading, then pitch
         lift = 0.5 * self.robot.mass * up / math.cos(pitch)
         contact = {s: 0.0 for s in SIDES}
         swing = {}

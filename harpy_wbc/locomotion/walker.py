@@ -98,6 +98,12 @@ HALT_MAX_STAGGER = 0.08  # m: a stand begins only with the feet this close to si
 PUSH_COLLECTIVE_MARGIN = 1.3  # the gimbal cone is met by chords, and the fans lag: keep this much more lift
 
 
+def level_rotation(yaw: float) -> np.ndarray:
+    """The level orientation with this yaw (rad) about the world's z axis (3 x 3)."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
 def push_angle(rise: float, friction: float, margin: float) -> float:
     """How far (rad) the fans must lean the feet's force back from the vertical on ground rising at ``rise`` (rad):
     a vertical force leans ``rise`` from the ground's normal, the friction ``friction`` allows ``atan(friction)``, and
@@ -194,7 +200,7 @@ class Walker:
         self.foot_radius = robot.params.geometry.foot_radius
         ch, sh = math.cos(c.heading), math.sin(c.heading)
         self.R_heading = np.array([[ch, -sh], [sh, ch]])  # heading frame -> world (x, y)
-        self.base_rotation = np.array([[ch, -sh, 0.0], [sh, ch, 0.0], [0.0, 0.0, 1.0]])
+        self.base_rotation = level_rotation(c.heading)
         self.mpc_config = MpcConfig(form="nonlinear", step_time=c.swing_time + c.double_support_time, control_dt=c.mpc_period,
                                     w_thrust=c.w_thrust, max_collective_fraction=c.max_collective_fraction,
                                     w_lane=c.w_lane)
@@ -574,6 +580,5 @@ class Walker:
         R = state.base_rotation
         yaw = math.atan2(R[1, 0], R[0, 0])
         error = (yaw - self.cfg.heading + math.pi) % (2.0 * math.pi) - math.pi
-        cy, sy = math.cos(yaw), math.sin(yaw)
-        refs.base_rotation = np.array([[cy, -sy, 0.0], [sy, cy, 0.0], [0.0, 0.0, 1.0]])
+        refs.base_rotation = level_rotation(yaw)
         refs.base_angular_velocity = np.array([0.0, 0.0, -self.cfg.yaw_rate_gain * error])
