@@ -249,8 +249,8 @@ def test_a_dead_fan_is_found_within_tens_of_milliseconds():
 
 def test_the_default_thruster_failure_is_found_and_survived():
     """The left fan stops at 3 s while walking: the failure is found from the measured thrust within 50 ms, the robot
-    stands and is up at the end of the scenario's 10 s (MuJoCo's state). This run fell at 6.3 s in session 6; about
-    one failure case in nine still falls (docs/scenarios/thruster-failure.md)."""
+    stands and is up at the end of the scenario's 10 s (MuJoCo's state). This run fell at 6.3 s in session 6; standing,
+    about one failure case in twenty still falls (docs/scenarios/thruster-failure.md)."""
     m = scenarios.run("thruster-failure", {}, duration=10.0).metrics
     assert m["limit_violations"] == 0
     assert m["detected_after_s"] is not None and m["detected_after_s"] < 0.05, m
@@ -273,6 +273,23 @@ def test_one_fan_stands_the_robot_on_a_line_of_feet(fan, fail_time):
     assert np.mean(log.thrust[last, alive]) > 2.0  # the survivor lifts ...
     assert np.max(np.abs(log.gimbal_cmd[after, alive])) > 0.05  # ... and tilts, holding the sagittal plane
     assert np.ptp(log.com[last, 0]) < 0.02 and np.ptp(log.com[last, 1]) < 0.02  # standing, not walking
+
+
+@pytest.mark.parametrize("fail_time", [3.3125, 2.78125])
+def test_standing_on_one_fan_the_springs_move_the_load_where_the_stand_plans_it(fail_time):
+    """Two failures that fell 1.6-1.9 s after standing before session 8: the robot stood moving toward its far foot, the
+    feet's loads (their ankle springs') followed the planned centre of pressure in 220 ms, and the CoM came to rest over
+    that foot, where the survivor cannot lift. With the stand's spring loads (MuJoCo's state: no fall, the CoM at rest
+    at least 6 cm inside both feet in the last second, the survivor lifting)."""
+    m, log = (lambda r: (r.metrics, r.log))(scenarios.run("thruster-failure", {"fail": "right", "fail_time": fail_time},
+                                                        duration=fail_time + 4.5))
+    assert m["limit_violations"] == 0
+    assert not m["fell"] and m["stood_after_s"] is not None, m
+    last = log.t > fail_time + 3.5
+    feet_y = log.foot_pos[last][:, :, 1]
+    inside = np.minimum(np.abs(log.com[last, 1] - feet_y[:, 0]), np.abs(log.com[last, 1] - feet_y[:, 1]))
+    assert np.min(inside) > 0.06, np.min(inside)
+    assert np.mean(log.thrust[last, 0]) > 2.0
 
 
 @pytest.mark.parametrize("fail_time", [3.0, 3.5])

@@ -394,3 +394,24 @@ def test_a_reused_state_recomputes_the_mass_matrix_each_update(robot):
         fresh = np.triu(fresh) + np.triu(fresh, 1).T
         np.testing.assert_allclose(state.M, fresh, atol=1e-12)
         np.testing.assert_allclose(state.M, state.M.T, atol=1e-12)
+
+
+def test_a_spring_load_asked_for_compresses_one_spring_and_relaxes_the_other(robot):
+    """A foot's load along its tarsus is its passive spring's F0 + k s: to move load from the right foot to the left,
+    the QP must compress the left spring relative to the right one (the ``spring_load`` task, a nudge at its
+    default weight), and the mirror image for the mirrored request."""
+    q = robot.q_neutral.copy()
+    q[[robot.q_index["left_ankle_spring"], robot.q_index["right_ankle_spring"]]] = [0.002, 0.002]  # 21 N each
+    state = RobotState(robot).update(q, np.zeros(robot.model.nv))
+    left, right = robot.v_index["left_ankle_spring"], robot.v_index["right_ankle_spring"]
+
+    def spread(load):  # s_ddot left - right (m/s^2)
+        refs = References(com=state.com.copy(), posture=robot.q_neutral, spring_load=load)
+        sol = WbcSolver().solve(WbcBuilder(robot).build(state, refs))
+        assert sol.ok
+        return sol.dv[left] - sol.dv[right]
+
+    plain = spread(None)
+    assert abs(plain) < 1e-6  # a symmetric stand: nothing to tell the springs apart
+    assert spread({"left": 35.0, "right": 5.0}) > plain + 0.5
+    assert spread({"left": 5.0, "right": 35.0}) < plain - 0.5

@@ -63,7 +63,12 @@ Each tick :class:`Walker` turns the measured state into :class:`~harpy_wbc.wbc.p
 
 * **Standing on two feet** (``halt``, the thruster-failure reaction): two point feet side by side are a pendulum
   sagittally, held by the fans' gimbals; the capture point is servoed onto the feet's line through the gimbals'
-  horizontal force, and laterally through the centre of pressure (:meth:`Walker._halt_refs`).
+  horizontal force, and laterally through the centre of pressure (:meth:`Walker._halt_refs`). The centre of
+  pressure is where the feet's loads put it, and a foot's load along its tarsus is its passive ankle spring's
+  :math:`F_0 + k s` (15 N + 3000 N/m): above the preload a load moves only as fast as the legs compress one spring
+  and relax the other. The QP, which sees one tick, does not do that by itself (measured: 220 ms to move 25 N onto
+  a foot just landed, while the CoM ran on toward it), so the stand asks for the loads
+  (:attr:`~harpy_wbc.wbc.problem.References.spring_load`) that put the centre of pressure where it is planned.
 
 Frames: world (z up); the heading frame is the world rotated by ``heading`` about z.
 """
@@ -337,13 +342,15 @@ class Walker:
         self._next_mpc = -math.inf
         self._failure_time = self._last_t
 
-    def _stand_plan(self, state: RobotState, failed) -> dict:
+    def _stand_plan(self, state: RobotState, failed, cop_y: float | None = None) -> dict:
         """The sagittal half of :meth:`_halt_refs`: the feet's line, the fans' lift and horizontal force (heading
-        frame, SI units)."""
+        frame, SI units). The pivot is the line's point at ``cop_y``, the centre of pressure's lateral position
+        (the CoM's when None): on staggered feet, moving the centre of pressure sideways moves it along x too."""
         left, right = (self._to_heading(state.foot[f"{s}_foot"]["position"][:2]) for s in ("left", "right"))
         com, velocity = self._to_heading(state.com[:2]), self._to_heading(state.com_velocity[:2])
         dy = right[1] - left[1]
-        x_line = left[0] + (com[1] - left[1]) * (right[0] - left[0]) / dy if abs(dy) > 1e-6 else 0.5 * (left[0] + right[0])
+        y = com[1] if cop_y is None else cop_y
+        x_line = left[0] + (y - left[1]) * (right[0] - left[0]) / dy if abs(dy) > 1e-6 else 0.5 * (left[0] + right[0])
         alive = [j for j in range(2) if not failed[j]]
         lip, tan_gimbal = self.lip, math.tan(self.robot.params.thruster.gimbal_range)
         weight = lip.mass * lip.g
@@ -397,11 +404,10 @@ class Walker:
         """
         since = t - self.touchdown_time
         contact = {self.stance: min(1.0, since / self.cfg.ramp_time), _OTHER[self.stance]: 1.0}
-        plan = self._stand_plan(state, failed)
-        left, right, com, velocity, x_line = plan["left"], plan["right"], plan["com"], plan["velocity"], plan["x_line"]
-        alive, fans, f_x, w, lip = plan["alive"], plan["fans"], plan["f_x"], plan["omega"], self.lip
+        lip = self.lip
         weight = lip.mass * lip.g
-        accel_x = w * w * (com[0] - (x_line + lip.pivot_shift(fans[0], fans[1], f_x)[0]))
+        left, right = (self._to_heading(state.foot[f"{s}_foot"]["position"][:2]) for s in ("left", "right"))
+        com, velocity = self._to_heading(state.com[:2]), self._to_heading(state.com_velocity[:2])
         # laterally a pendulum over the centre of pressure p_y, which the feet can put anywhere between them, and the
         # roll torque of the fans as they are now: the CoM comes to rest over the middle moved by that torque
         made = np.minimum(np.asarray(getattr(state, "thrust", np.zeros(2)), float), 0.45 * weight)
@@ -412,16 +418,25 @@ class Walker:
         low, high = min(left[1], right[1]) + HALT_COP_MARGIN, max(left[1], right[1]) - HALT_COP_MARGIN
         cop_y = min(max(xi_y + HALT_CAPTURE_GAIN / w_y * (xi_y - target_y) - shift_y, low), high)
         accel_y = w_y * w_y * (com[1] - cop_y - shift_y)
+        # sagittally about the feet's line where that centre of pressure is
+        plan = self._stand_plan(state, failed, cop_y)
+        x_line, alive, fans, f_x, w = plan["x_line"], plan["alive"], plan["fans"], plan["f_x"], plan["omega"]
+        accel_x = w * w * (com[0] - (x_line + lip.pivot_shift(fans[0], fans[1], f_x)[0]))
         self.log = {"phase": 5.0}
         thrust = np.zeros((2, 2))
         for j in alive:
             thrust[j] = [f_x / len(alive), fans[j]]
         accel = self._to_world([accel_x, accel_y])
         target, ref_velocity = state.com[:2], state.com_velocity[:2]
-        return References(com=np.array([target[0], target[1], z_ref]),
+        refs = References(com=np.array([target[0], target[1], z_ref]),
                           com_velocity=np.array([ref_velocity[0], ref_velocity[1], 0.0]),
                           com_acceleration=np.array([accel[0], accel[1], 0.0]), base_rotation=self.base_rotation,
                           posture=self.posture, contact=contact, thrust_ref=thrust, thrust_effort=0.05)
+        # the feet's loads that put the centre of pressure at cop_y: the ankle springs must be compressed to them
+        load = max(weight - float(np.sum(made)), 0.0)
+        share = min(max((cop_y - left[1]) / (right[1] - left[1]), 0.0), 1.0) if abs(right[1] - left[1]) > 1e-6 else 0.5
+        refs.spring_load = {"left": (1.0 - share) * load, "right": share * load}
+        return refs
 
     def _fan_ramp(self, t: float) -> float | None:
         """After a fan failure with ``fan_ramp_down``: the fraction (1 -> 0) of thrust the other fan keeps."""

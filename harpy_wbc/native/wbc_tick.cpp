@@ -153,11 +153,12 @@ struct Config {
   double min_collective_thrust = 0.0;
   bool use_thrusters = true;
   double com_kp = 0, com_kd = 0, torso_kp = 0, torso_kd = 0, swing_kp = 0, swing_kd = 0, posture_kp = 0,
-         posture_kd = 0, angular_momentum_kd = 0, contact_kv = 0, spring_kd = 0;
+         posture_kd = 0, angular_momentum_kd = 0, contact_kv = 0, spring_kd = 0, spring_load_kp = 0,
+         spring_load_kd = 0, stroke = 0;
   // weights (w) and their square roots (sq)
   double w_contact = 0, w_com = 0, w_torso = 0, w_swing = 0, w_posture = 0, w_angular_momentum = 0,
          w_thrust_effort = 0, w_thrust_smoothness = 0, w_thrust_net_horizontal = 0, w_thrust_tracking = 0,
-         w_spring_damping = 0;
+         w_spring_damping = 0, w_spring_load = 0;
   // row starts in G
   int row_friction[2] = {0, 0}, row_thrust[2] = {0, 0}, row_spring = 0, row_share = 0;
   double stop_tolerance = 1e-3, min_contact_weight = 1e-6;
@@ -168,7 +169,7 @@ enum RefSlot {
   R_COM = 0, R_COM_VEL = 3, R_COM_ACC = 6, R_BASE_ROT = 9, R_BASE_W = 18, R_ALPHA = 21, R_CONTACT_ROT = 23,
   R_HAS_CONTACT_ROT = 41, R_THRUST_PREV = 43, R_THRUST_REF = 47, R_HAS_THRUST_REF = 51, R_FRACTION = 52,
   R_EFFORT = 53, R_HAS_EFFORT = 54, R_SWING = 55, R_HAS_SWING = 73, R_POSTURE = 75, R_HAS_POSTURE = 81,
-  R_FAN_ENABLED = 82, R_HOLD_GIMBALS = 84, R_SIZE = 85
+  R_FAN_ENABLED = 82, R_HOLD_GIMBALS = 84, R_SPRING_LOAD = 85, R_HAS_SPRING_LOAD = 87, R_SIZE = 89
 };
 
 struct Builder {
@@ -309,6 +310,17 @@ struct Builder {
       for (int a = 0; a < 6; ++a) r[R_POSTURE + a] = q.data()[c.act_q[a]];
     }
     r[R_HOLD_GIMBALS] = py::cast<bool>(refs.attr("hold_gimbals")) ? 1.0 : 0.0;
+    const py::object loads = refs.attr("spring_load");
+    for (int i = 0; i < 2; ++i) {
+      r[R_HAS_SPRING_LOAD + i] = 0.0;
+      if (loads.is_none()) continue;
+      const py::dict load = loads;
+      const py::str side(sides[i]);
+      if (load.contains(side)) {
+        r[R_SPRING_LOAD + i] = py::cast<double>(load[side]);
+        r[R_HAS_SPRING_LOAD + i] = 1.0;
+      }
+    }
     r[R_FAN_ENABLED] = fan_left ? 1.0 : 0.0;
     r[R_FAN_ENABLED + 1] = fan_right ? 1.0 : 0.0;
     return build(s);
@@ -521,6 +533,18 @@ struct Builder {
       kk.segment<3>(row) = sq * (-c.angular_momentum_kd * s.momentum.tail<3>() - s.momentum_drift.tail<3>());
       row += 3;
     }
+    if (c.w_spring_load > 0) {  // a loaded foot's spring compressed toward the load asked for (WbcBuilder.build)
+      const double sq = std::sqrt(c.w_spring_load);
+      for (int i = 0; i < 2; ++i) {
+        if (!active[i] || r[R_HAS_SPRING_LOAD + i] < 0.5) continue;
+        const int vi = c.spring_v[i], qi = c.spring_q[i];
+        const double target = std::min(std::max((r[R_SPRING_LOAD + i] - c.f0) / c.k_s, 0.0), c.stroke);
+        K.row(row).setZero();
+        K(row, vi) = sq;
+        kk[row] = sq * (c.spring_load_kp * (target - q[qi]) - c.spring_load_kd * v[vi]);
+        row += 1;
+      }
+    }
 
     // ---- cost
     H = Hc;
@@ -593,7 +617,8 @@ PYBIND11_MODULE(_wbc_tick, m) {
       FIELD(gimbal) FIELD(beta) FIELD(mu_eff) FIELD(mass) FIELD(dt) FIELD(gimbal_hold_slew) FIELD(min_normal_force) FIELD(max_normal_force)
       FIELD(joint_limit_horizon) FIELD(min_collective_thrust) FIELD(use_thrusters) FIELD(com_kp)
       FIELD(com_kd) FIELD(torso_kp) FIELD(torso_kd) FIELD(swing_kp) FIELD(swing_kd) FIELD(posture_kp) FIELD(posture_kd)
-      FIELD(angular_momentum_kd) FIELD(contact_kv) FIELD(spring_kd) FIELD(w_contact) FIELD(w_com) FIELD(w_torso)
+      FIELD(angular_momentum_kd) FIELD(contact_kv) FIELD(spring_kd) FIELD(spring_load_kp)
+      FIELD(spring_load_kd) FIELD(stroke) FIELD(w_spring_load) FIELD(w_contact) FIELD(w_com) FIELD(w_torso)
       FIELD(w_swing) FIELD(w_posture) FIELD(w_angular_momentum) FIELD(w_thrust_effort) FIELD(w_thrust_smoothness)
       FIELD(w_thrust_net_horizontal) FIELD(w_thrust_tracking) FIELD(w_spring_damping) FIELD(row_spring)
       FIELD(row_share) FIELD(stop_tolerance) FIELD(min_contact_weight)

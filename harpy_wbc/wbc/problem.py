@@ -101,7 +101,7 @@ class WbcConfig:
     weights: dict = field(default_factory=lambda: {
         "contact": 1e4, "com": 100.0, "torso": 30.0, "swing": 100.0, "posture": 0.3, "angular_momentum": 0.3,
         "thrust_effort": 5e-2, "thrust_smoothness": 1e-2, "thrust_net_horizontal": 0.0, "thrust_tracking": 1.0, "force_regularization": 1e-4,
-        "acceleration_regularization": 1e-6, "spring_damping": 0.0})
+        "acceleration_regularization": 1e-6, "spring_damping": 0.0, "spring_load": 1.0})
     com_kp: float = 60.0
     com_kd: float = 15.0
     torso_kp: float = 150.0
@@ -113,6 +113,8 @@ class WbcConfig:
     angular_momentum_kd: float = 5.0
     contact_kv: float = 10.0
     spring_kd: float = 40.0  # 1/s: the ``spring_damping`` task asks a loaded ankle spring for s_ddot = -kd s_dot
+    spring_load_kp: float = 2500.0  # 1/s^2: the ``spring_load`` task's stiffness on the spring's compression error
+    spring_load_kd: float = 70.0  # 1/s: ... and its damping (about 8 Hz, critically damped)
     friction_margin: float = 0.1
     min_normal_force: float = 2.0
     max_normal_force: float = 200.0
@@ -154,6 +156,10 @@ class References:
         hold_gimbals: hold the gimbals' tilt this tick: each fan's horizontal thrust at most ``beta |t_x,prev|`` plus
             ``gimbal_hold_slew dt`` (it decays with the fan's lag and grows slowly), e.g. while one fan is left and its
             tilt would push the body.
+        spring_load: per side, the force (N) its ankle spring should come to carry, or None. The spring is passive:
+            a foot's load along its tarsus is the spring's ``F_0 + k s``, so it changes only as fast as the legs
+            compress or relax it. The ``spring_load`` task asks for :math:`\ddot s = k_p (s^* - s) - k_d \dot s`,
+            :math:`s^* = (F^* - F_0) / k` within the stroke (0, on the stop, for a load below the preload).
     """
 
     com: np.ndarray
@@ -170,6 +176,7 @@ class References:
     max_thrust_fraction: float | None = None
     thrust_effort: float | None = None
     hold_gimbals: bool = False
+    spring_load: dict | None = None
 
     def feet_in_contact(self) -> list[int]:
         """Indices (into ``SIDES``) of the feet whose contact weight makes them active (at least
@@ -330,10 +337,11 @@ class WbcBuilder:
         c.t_max, c.gimbal, c.beta, c.mu_eff, c.mass = float(self.t_max), float(self.gimbal), self.beta, self.mu_eff, self.mass
         for name in ("dt", "gimbal_hold_slew", "min_normal_force", "max_normal_force", "joint_limit_horizon", "min_collective_thrust",
                      "use_thrusters", "com_kp", "com_kd", "torso_kp", "torso_kd", "swing_kp", "swing_kd", "posture_kp",
-                     "posture_kd", "angular_momentum_kd", "contact_kv", "spring_kd"):
+                     "posture_kd", "angular_momentum_kd", "contact_kv", "spring_kd", "spring_load_kp", "spring_load_kd"):
             setattr(c, name, getattr(cfg, name))
+        c.stroke = float(self.robot.params.ankle_spring.stroke)
         for name in ("contact", "com", "torso", "swing", "posture", "angular_momentum", "thrust_effort",
-                     "thrust_smoothness", "thrust_net_horizontal", "thrust_tracking", "spring_damping"):
+                     "thrust_smoothness", "thrust_net_horizontal", "thrust_tracking", "spring_damping", "spring_load"):
             setattr(c, f"w_{name}", float(w.get(name, 0.0)))
         c.set_rows([self.rows[f"friction_{s}"].start for s in SIDES], [self.rows[f"thrust_{s}"].start for s in SIDES])
         c.row_spring, c.row_share = self.rows["spring_stops"].start, self.rows["thrust_share"].start
@@ -352,9 +360,11 @@ class WbcBuilder:
     def _task_key(self, refs: References, active) -> tuple:
         """What decides the task rows' layout: active contacts, swing feet, posture, thrust plan, net-thrust cost."""
         w = self.config.weights
+        loads = () if refs.spring_load is None or w.get("spring_load", 0.0) <= 0 else \
+            tuple(i for i in active if SIDES[i] in refs.spring_load)
         return (tuple(active), tuple(side for side in SIDES if side in refs.swing), refs.posture is not None,
                 refs.thrust_ref is not None and w.get("thrust_tracking", 0.0) > 0,
-                w.get("thrust_net_horizontal", 0.0) > 0 and bool(active))
+                w.get("thrust_net_horizontal", 0.0) > 0 and bool(active), loads)
 
     def _layout(self, refs: References, active) -> tuple[dict, int]:
         """The ``tasks`` map of a build with these references and active contacts, and its number of task rows
@@ -367,7 +377,7 @@ class WbcBuilder:
 
     def _tasks_for(self, key: tuple) -> tuple[dict, int]:
         """The ``tasks`` map of a build with this :meth:`_task_key`, and its number of task rows."""
-        active, swing, posture, tracking, net = key
+        active, swing, posture, tracking, net, loads = key
         w = self.config.weights
         tasks, r = {}, 0
         for i in active:
@@ -389,6 +399,9 @@ class WbcBuilder:
         if w["angular_momentum"] > 0:
             tasks["angular_momentum"] = (slice(r, r + 3), w["angular_momentum"])
             r += 3
+        for i in loads:
+            tasks[f"spring_load_{SIDES[i]}"] = (slice(r, r + 1), w["spring_load"])
+            r += 1
         if tracking:
             tasks["thrust_tracking"] = (None, w["thrust_tracking"])
         for name in ("thrust_effort", "thrust_smoothness", "force_regularization"):
@@ -607,6 +620,17 @@ class WbcBuilder:
             K[r:r + 3] = sq["angular_momentum"] * s.A_g[3:6]
             kk[r:r + 3] = sq["angular_momentum"] * (-cfg.angular_momentum_kd * s.momentum[3:6] - s.momentum_drift[3:6])
             r += 3
+        if refs.spring_load is not None and w.get("spring_load", 0.0) > 0:
+            stroke = self.robot.params.ankle_spring.stroke
+            for i in active:
+                if SIDES[i] not in refs.spring_load:
+                    continue
+                vi, qi = self.spring_v[i], self.spring_q[i]
+                target = min(max((float(refs.spring_load[SIDES[i]]) - f0) / k_s, 0.0), stroke)
+                K[r, :] = 0.0
+                K[r, vi] = sq["spring_load"]
+                kk[r] = sq["spring_load"] * (cfg.spring_load_kp * (target - s.q[qi]) - cfg.spring_load_kd * s.v[vi])
+                r += 1
         Kr, kr = K[:r], kk[:r]
         H = self.H_const.copy()
         H[:nv, :nv] += Kr.T @ Kr
