@@ -342,12 +342,16 @@ class Walker:
         self._next_mpc = -math.inf
         self._failure_time = self._last_t
 
+    def _stand_frame(self, state: RobotState) -> tuple:
+        """The feet's, the CoM's and its velocity's horizontal coordinates in the heading frame (m, m/s)."""
+        left, right = (self._to_heading(state.foot[f"{s}_foot"]["position"][:2]) for s in ("left", "right"))
+        return left, right, self._to_heading(state.com[:2]), self._to_heading(state.com_velocity[:2])
+
     def _stand_plan(self, state: RobotState, failed, cop_y: float | None = None) -> dict:
         """The sagittal half of :meth:`_halt_refs`: the feet's line, the fans' lift and horizontal force (heading
         frame, SI units). The pivot is the line's point at ``cop_y``, the centre of pressure's lateral position
         (the CoM's when None): on staggered feet, moving the centre of pressure sideways moves it along x too."""
-        left, right = (self._to_heading(state.foot[f"{s}_foot"]["position"][:2]) for s in ("left", "right"))
-        com, velocity = self._to_heading(state.com[:2]), self._to_heading(state.com_velocity[:2])
+        left, right, com, velocity = self._stand_frame(state)
         dy = right[1] - left[1]
         y = com[1] if cop_y is None else cop_y
         x_line = left[0] + (y - left[1]) * (right[0] - left[0]) / dy if abs(dy) > 1e-6 else 0.5 * (left[0] + right[0])
@@ -406,8 +410,7 @@ class Walker:
         contact = {self.stance: min(1.0, since / self.cfg.ramp_time), _OTHER[self.stance]: 1.0}
         lip = self.lip
         weight = lip.mass * lip.g
-        left, right = (self._to_heading(state.foot[f"{s}_foot"]["position"][:2]) for s in ("left", "right"))
-        com, velocity = self._to_heading(state.com[:2]), self._to_heading(state.com_velocity[:2])
+        left, right, com, velocity = self._stand_frame(state)
         # laterally a pendulum over the centre of pressure p_y, which the feet can put anywhere between them, and the
         # roll torque of the fans as they are now: the CoM comes to rest over the middle moved by that torque
         made = np.minimum(np.asarray(getattr(state, "thrust", np.zeros(2)), float), 0.45 * weight)

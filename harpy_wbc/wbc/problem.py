@@ -358,8 +358,13 @@ class WbcBuilder:
         self._native_problem: WbcProblem | None = None
 
     def _task_key(self, refs: References, active) -> tuple:
-        """What decides the task rows' layout: active contacts, swing feet, posture, thrust plan, net-thrust cost."""
+        """What decides the task rows' layout: active contacts, swing feet, posture, thrust plan, net-thrust cost,
+        spring loads (checked here: both build paths ask)."""
         w = self.config.weights
+        if refs.spring_load is not None:
+            for side, load in refs.spring_load.items():
+                if side not in SIDES or not (isinstance(load, (int, float)) and math.isfinite(load) and load >= 0):
+                    raise ParameterError(f"References.spring_load needs left/right loads >= 0 N, got {side!r}: {load!r}")
         loads = () if refs.spring_load is None or w.get("spring_load", 0.0) <= 0 else \
             tuple(i for i in active if SIDES[i] in refs.spring_load)
         return (tuple(active), tuple(side for side in SIDES if side in refs.swing), refs.posture is not None,
