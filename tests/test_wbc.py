@@ -419,7 +419,7 @@ def test_a_spring_load_asked_for_compresses_one_spring_and_relaxes_the_other(rob
 
 def test_a_spring_load_that_is_not_a_force_is_refused_by_name(robot):
     state = RobotState(robot).update(robot.q_neutral, np.zeros(robot.model.nv))
-    for load in ({"left": float("nan")}, {"left": -3.0}, {"middle": 10.0}):
+    for load in ({"left": float("nan")}, {"left": -3.0}, {"middle": 10.0}, {"left": "20 N"}):
         refs = References(com=state.com.copy(), posture=robot.q_neutral, spring_load=load)
         with pytest.raises(ParameterError, match="spring_load"):
             WbcBuilder(robot).build(state, refs)

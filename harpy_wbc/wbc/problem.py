@@ -251,6 +251,7 @@ class WbcBuilder:
         self.damping = p.drive.joint_damping
         spring = p.ankle_spring
         self.spring = (spring.stiffness, spring.damping, spring.preload)
+        self.spring_stroke = spring.stroke  # m
         th = p.thruster
         self.t_max = th.max_thrust
         self.gimbal = th.gimbal_range if self.config.use_gimbal else 0.0
@@ -339,7 +340,7 @@ class WbcBuilder:
                      "use_thrusters", "com_kp", "com_kd", "torso_kp", "torso_kd", "swing_kp", "swing_kd", "posture_kp",
                      "posture_kd", "angular_momentum_kd", "contact_kv", "spring_kd", "spring_load_kp", "spring_load_kd"):
             setattr(c, name, getattr(cfg, name))
-        c.stroke = float(self.robot.params.ankle_spring.stroke)
+        c.stroke = float(self.spring_stroke)
         for name in ("contact", "com", "torso", "swing", "posture", "angular_momentum", "thrust_effort",
                      "thrust_smoothness", "thrust_net_horizontal", "thrust_tracking", "spring_damping", "spring_load"):
             setattr(c, f"w_{name}", float(w.get(name, 0.0)))
@@ -359,12 +360,8 @@ class WbcBuilder:
 
     def _task_key(self, refs: References, active) -> tuple:
         """What decides the task rows' layout: active contacts, swing feet, posture, thrust plan, net-thrust cost,
-        spring loads (checked here: both build paths ask)."""
+        spring loads."""
         w = self.config.weights
-        if refs.spring_load is not None:
-            for side, load in refs.spring_load.items():
-                if side not in SIDES or not (isinstance(load, (int, float)) and math.isfinite(load) and load >= 0):
-                    raise ParameterError(f"References.spring_load needs left/right loads >= 0 N, got {side!r}: {load!r}")
         loads = () if refs.spring_load is None or w.get("spring_load", 0.0) <= 0 else \
             tuple(i for i in active if SIDES[i] in refs.spring_load)
         return (tuple(active), tuple(side for side in SIDES if side in refs.swing), refs.posture is not None,
@@ -460,6 +457,10 @@ class WbcBuilder:
         w = cfg.weights
         if self.H_const is None:
             self._constant_cost()
+        if refs.spring_load is not None:  # before either build path reads them
+            for side, load in refs.spring_load.items():
+                if side not in SIDES or not (isinstance(load, (int, float)) and math.isfinite(load) and load >= 0):
+                    raise ParameterError(f"References.spring_load needs left/right loads >= 0 N, got {side!r}: {load!r}")
         if s.native is not None and self.native is not False:
             return self._build_native(s, refs)
         G, glo, gup, lb, ub, rows = self.G, self.glo, self.gup, self.lb, self.ub, self.rows
@@ -626,12 +627,11 @@ class WbcBuilder:
             kk[r:r + 3] = sq["angular_momentum"] * (-cfg.angular_momentum_kd * s.momentum[3:6] - s.momentum_drift[3:6])
             r += 3
         if refs.spring_load is not None and w.get("spring_load", 0.0) > 0:
-            stroke = self.robot.params.ankle_spring.stroke
             for i in active:
                 if SIDES[i] not in refs.spring_load:
                     continue
                 vi, qi = self.spring_v[i], self.spring_q[i]
-                target = min(max((float(refs.spring_load[SIDES[i]]) - f0) / k_s, 0.0), stroke)
+                target = min(max((float(refs.spring_load[SIDES[i]]) - f0) / k_s, 0.0), self.spring_stroke)
                 K[r, :] = 0.0
                 K[r, vi] = sq["spring_load"]
                 kk[r] = sq["spring_load"] * (cfg.spring_load_kp * (target - s.q[qi]) - cfg.spring_load_kd * s.v[vi])
