@@ -98,7 +98,9 @@ HALT_CAPTURE_GAIN = 3.0  # 1/s: standing on a line of feet, the sagittal capture
 HALT_LIFT_FRACTION = 0.15  # standing on a line of feet, the fans lift at least this share of the weight ...
 HALT_MAX_LIFT_FRACTION = 0.3  # ... and at most this (the gimbals' reach is tan(gamma) of it)
 HALT_COP_MARGIN = 0.02  # m: standing, the centre of pressure is planned this far inside the feet
-HALT_ENTRY_MARGIN = 0.04  # m: a stand begins only with the lateral capture point this far inside the feet
+HALT_ENTRY_MARGIN = 0.01  # m: a stand begins only with the lateral capture point this far inside the hips' reach
+HALT_STEP_MARGIN = 0.03  # m: stepping toward a stand, the swing foot lands this much further out than that asks
+HALT_STEP_REACH = 0.4  # m: ... but moved out no further than this from the stance foot, sideways
 HALT_MAX_STAGGER = 0.08  # m: a stand begins only with the feet this close to side by side (along the heading)
 PUSH_COLLECTIVE_MARGIN = 1.3  # the gimbal cone is met by chords, and the fans lag: keep this much more lift
 
@@ -107,6 +109,21 @@ def level_rotation(yaw: float) -> np.ndarray:
     """The level orientation with this yaw (rad) about the world's z axis (3 x 3)."""
     c, s = math.cos(yaw), math.sin(yaw)
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def hip_reach(robot: HarpyModel) -> float:
+    """How close (m) to the torso's middle, sideways, a foot can come: its lateral offset from the base with the hip
+    frontal joint on its adduction stop (the neutral pose otherwise, torso level). Standing on two feet, the CoM can
+    come no nearer a foot than this: the hip is on its stop there, and the QP loses the leg (measured: the foot then
+    squeezes the other one, 7 N sideways each, and slides)."""
+    import pinocchio as pin
+
+    q = robot.q_neutral.copy()
+    i = robot.q_index["left_hip_frontal"]
+    q[i] = robot.model.lowerPositionLimit[i]
+    data = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, data, q)
+    return float(data.oMf[robot.frame_ids["left_foot"]].translation[1] - q[1])
 
 
 def push_angle(rise: float, friction: float, margin: float) -> float:
@@ -214,6 +231,7 @@ class Walker:
         self.phase = "stand"
         self.stance = _OTHER[c.first_stance]  # the stand ends with a "touchdown" of first_stance's other foot
         self.swing: SwingTrajectory | None = None
+        self._step_target: np.ndarray | None = None  # heading frame, m: the next foothold when not the MPC's
         self.touchdown_time = -math.inf
         self.plan: MpcPlan | None = None
         self._next_mpc = -math.inf
@@ -248,6 +266,7 @@ class Walker:
         tan_gimbal, cap = math.tan(self.robot.params.thruster.gimbal_range), c.max_collective_fraction
         self.max_push_angle = math.atan(cap * tan_gimbal / (PUSH_COLLECTIVE_MARGIN - cap)) if cap < PUSH_COLLECTIVE_MARGIN else 0.5 * math.pi
         self._set_step_width(0.5 * abs(float(feet[0][1] - feet[1][1])) if c.step_width is None else c.step_width)
+        self.hip_reach = hip_reach(self.robot)
         self.mpc = LipMpc(self.lip, self.mpc_config)
         self._stand_com = state.com.copy()
         self.lane = float(self._to_heading(state.com[:2])[1])
@@ -391,7 +410,8 @@ class Walker:
             return False
         lip, fans = self.lip, plan["fans"]
         xi_y = plan["com"][1] + plan["velocity"][1] / plan["omega"]
-        low, high = min(left[1], right[1]) + HALT_ENTRY_MARGIN, max(left[1], right[1]) - HALT_ENTRY_MARGIN
+        inside = self.hip_reach + HALT_ENTRY_MARGIN
+        low, high = min(left[1], right[1]) + inside, max(left[1], right[1]) - inside
         return low < xi_y - lip.pivot_shift(*fans)[1] < high
 
     def _halt_refs(self, t: float, state: RobotState, z_ref: float, failed=(False, False)) -> References:
@@ -417,7 +437,9 @@ class Walker:
         w_y = lip.omega(*made)
         shift_y = lip.pivot_shift(*made)[1]
         xi_y = com[1] + velocity[1] / w_y
-        target_y = 0.5 * (left[1] + right[1]) + shift_y
+        middle = 0.5 * (left[1] + right[1])
+        room = max(0.5 * abs(left[1] - right[1]) - self.hip_reach, 0.0)  # the CoM's reach either side of the middle
+        target_y = middle + min(max(shift_y, -room), room)
         low, high = min(left[1], right[1]) + HALT_COP_MARGIN, max(left[1], right[1]) - HALT_COP_MARGIN
         cop_y = min(max(xi_y + HALT_CAPTURE_GAIN / w_y * (xi_y - target_y) - shift_y, low), high)
         accel_y = w_y * w_y * (com[1] - cop_y - shift_y)
@@ -475,14 +497,60 @@ class Walker:
     def _liftoff(self, t: float, state: RobotState, side: str) -> None:
         c = self.cfg
         start = state.foot[f"{side}_foot"]["position"].copy()
+        self._update_step_target(t, state, t + c.swing_time)
         self.swing = SwingTrajectory(start, self._landing_point(start[:2] if self.plan is None else None), c.step_height,
                                      t, c.swing_time, approach=c.approach_height)
         self.phase = "swing"
 
+    def _lateral_capture_at(self, t: float, state: RobotState, t_end: float) -> float:
+        """Where the lateral capture point (heading frame, m) will be at ``t_end`` (s), carried on from now over the
+        stance foot: ``xi' = omega (xi - p - d(t)) + a / omega``, ``d`` the roll torque's pivot shift of the fans'
+        thrust as it winds down, ``a`` the disturbance observer's lateral acceleration."""
+        lip, ramp_now = self.lip, self._fan_ramp(t)
+        made = np.asarray(getattr(state, "thrust", np.zeros(2)), float)
+        stance = self._to_heading(state.foot[f"{self.stance}_foot"]["position"][:2])[1]
+        com, velocity = self._to_heading(state.com[:2]), self._to_heading(state.com_velocity[:2])
+        xi = com[1] + velocity[1] / lip.omega(*made)
+        n = 10
+        dt = max(t_end - t, 0.0) / n
+        for k in range(n):
+            ramp = self._fan_ramp(t + (k + 0.5) * dt)
+            f = made * (1.0 if ramp is None or not ramp_now else ramp / ramp_now)
+            w = lip.omega(*f)
+            xi += dt * (w * (xi - stance - lip.pivot_shift(*f)[1]) + self.disturbance[1] / w)
+        return xi
+
+    def _stand_step(self, t: float, state: RobotState, foothold: np.ndarray, t_end: float) -> np.ndarray:
+        """Stepping toward a stand: the MPC's next foothold (heading frame, m) moved out sideways, if need be, to
+        :data:`HALT_STEP_MARGIN` beyond where the lateral capture point will be at touchdown (``t_end``, s;
+        :meth:`_lateral_capture_at`), so the stand can begin there (the MPC plans a walk in place, whose feet land
+        inside it: the sway swings back)."""
+        xi = self._lateral_capture_at(t, state, t_end)
+        stance = self._to_heading(state.foot[f"{self.stance}_foot"]["position"][:2])[1]
+        sign = 1.0 if _OTHER[self.stance] == "left" else -1.0
+        room = self.hip_reach + HALT_ENTRY_MARGIN + HALT_STEP_MARGIN
+        out = stance + sign * min(max(sign * (xi - stance) + room, 0.0), HALT_STEP_REACH)
+        return np.array([foothold[0], sign * max(sign * foothold[1], sign * out)])
+
+    def _expected_touchdown(self, t: float) -> float:
+        """When the swing curve brings the foot within ``touch_tolerance`` of the ground (s): before its end, which
+        is ``touchdown_depth`` below the ground (measured: 25 ms before it on the fan gait)."""
+        c, sw = self.cfg, self.swing
+        touch = sw.target[2] + c.touchdown_depth + c.touch_tolerance
+        for tau in np.linspace(max(t, sw.t_start + 0.5 * sw.duration), sw.t_end, 16):
+            if sw.sample(float(tau))[0][2] < touch:
+                return float(tau)
+        return sw.t_end
+
+    def _update_step_target(self, t: float, state: RobotState, t_end: float) -> None:
+        """The next foothold: the MPC's, or toward a stand :meth:`_stand_step`'s (after a failure, ``halt``)."""
+        toward_stand = self.cfg.halt and self._failure_time is not None and not self._halted and self.plan is not None
+        self._step_target = self._stand_step(t, state, self.plan.footholds[0], t_end) if toward_stand else None
+
     def _landing_point(self, xy=None) -> np.ndarray:
         """The swing curve's end (foot frame, world) over the planned foothold (or ``xy``)."""
         if xy is None:
-            xy = self._to_world(self.plan.footholds[0])
+            xy = self._to_world(self.plan.footholds[0] if self._step_target is None else self._step_target)
         z = self.ground(float(xy[0]), float(xy[1])) + self.foot_radius - self.cfg.touchdown_depth
         return np.array([xy[0], xy[1], z])
 
@@ -532,6 +600,7 @@ class Walker:
             contact[swing_side] = 0.0
             sw = self.swing
             if t < sw.t_end - c.freeze_time and self.plan is not None:
+                self._update_step_target(t, state, self._expected_touchdown(t))
                 sw.retarget(t, self._landing_point())
             p, v, a = sw.sample(t)
             if t > sw.t_end:  # late: keep reaching down
