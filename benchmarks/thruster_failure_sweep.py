@@ -4,7 +4,8 @@
     .venv/bin/python benchmarks/thruster_failure_sweep.py            # 28 runs of 10 s, about 1 min on 2 cores
 
 Prints one row per (reaction, fan): for each failure time "ok" or how long after the failure it fell (``--detail``:
-and, standing, whether and when it stood first).
+and, standing, whether and when it stood first); then, per reaction, how many runs that did not fall had a foot slide
+2 cm or more within one contact (``max_foot_slip_m``), and the largest.
 
 The docs' figures (docs/scenarios/thruster-failure.md) come from four sets of times, each both fans and both
 reactions: ``--times`` the grid plus 2.125-5.375 s every 0.25 s (A, session 5's), 2.0625-5.3125 s and 2.1875-5.4375 s
@@ -26,7 +27,7 @@ TIMES = (2.0, 2.5, 3.0, 3.5, 4.0, 4.5, 5.0)
 def _run(job):
     reaction, fan, t, extra = job
     m = scenarios.run("thruster-failure", {**extra, "fail": fan, "fail_time": t, "reaction": reaction}, duration=10.0).metrics
-    return reaction, fan, t, m["fall_time_s"], m.get("stood_after_s")
+    return reaction, fan, t, m["fall_time_s"], m.get("stood_after_s"), m["max_foot_slip_m"]
 
 
 def main() -> None:
@@ -50,7 +51,7 @@ def main() -> None:
     for reaction in reactions:
         for fan in ("left", "right"):
             cells = []
-            for r, f, t, fall, stood in results:
+            for r, f, t, fall, stood, _ in results:
                 if (r, f) == (reaction, fan):
                     survived += fall is None
                     cell = "ok" if fall is None else f"{fall - t:.1f} s"
@@ -59,6 +60,12 @@ def main() -> None:
                     cells.append(cell)
             print(f"| {reaction}, {fan} | " + " | ".join(cells) + " |")
     print(f"survived: {survived} of {len(jobs)}")
+    for reaction in reactions:
+        up = [(slip, f, t) for r, f, t, fall, _, slip in results if r == reaction and fall is None]
+        sliding = [u for u in up if u[0] >= 0.02]
+        worst = max(up, default=None)
+        print(f"{reaction}: {len(sliding)} of {len(up)} that stood up slid 2 cm or more"
+              + ("" if worst is None else f"; the most {worst[0] * 1000:.0f} mm ({worst[1]} fan at {worst[2]} s)"))
 
 
 if __name__ == "__main__":

@@ -292,6 +292,43 @@ def test_standing_on_one_fan_the_springs_move_the_load_where_the_stand_plans_it(
     assert np.mean(log.thrust[last, 0]) > 2.0
 
 
+def test_the_hips_reach_is_the_foots_offset_on_the_adduction_stop():
+    """The stand keeps the CoM this far inside each foot. Pinocchio on the URDF (``hip_reach``) against the
+    closed-form leg (``leg_fk``, the parameter file's lengths and adduction stop), the neutral pose otherwise."""
+    from harpy_wbc.kinematics.leg import leg_fk
+    from harpy_wbc.locomotion.walker import hip_reach
+    from harpy_wbc.model.robot import load_harpy
+
+    robot = load_harpy()
+    stop = robot.params.joint_limits.hip_frontal_left[0]
+    angles = [stop, *robot.q_neutral[[robot.q_index["left_hip_sagittal"], robot.q_index["left_knee"]]]]
+    expected = robot.geometry.hip_frontal_offset_y + leg_fk("left", angles, robot.geometry)[1]
+    assert hip_reach(robot) == pytest.approx(expected, abs=1e-4)
+    assert 0.03 < hip_reach(robot) < robot.geometry.hip_frontal_offset_y + robot.geometry.hip_lateral_offset
+
+
+@pytest.mark.parametrize("fail_time", [4.0625, 4.8125])
+def test_stepping_toward_a_stand_the_foot_lands_out_past_the_lateral_capture_point(fail_time):
+    """Two failures (left fan) that never stood before session 9 and fell 1.0-1.1 s after: the fan gait's last foothold
+    left the CoM 14 cm inside its stance foot, the lateral capture point ran out, and the walk in place the MPC plans
+    put each next foot inside it. The step toward a stand now lands past it, and the stand keeps the CoM the hips'
+    reach inside each foot (MuJoCo's state: no fall, it stands, the hips stay off their adduction stops and the CoM
+    stays more than ``hip_reach`` inside both feet)."""
+    from harpy_wbc.locomotion.walker import hip_reach
+
+    r = scenarios.run("thruster-failure", {"fail": "left", "fail_time": fail_time}, duration=fail_time + 4.5)
+    m, log = r.metrics, r.log
+    assert m["limit_violations"] == 0
+    assert not m["fell"] and m["stood_after_s"] is not None, m
+    standing = log.t > fail_time + m["stood_after_s"] + 0.1
+    robot = r.setup.controller.robot
+    stop = robot.params.joint_limits.hip_frontal_left[0]  # the left's adduction stop; the right's is its mirror
+    assert np.min(log.joint_q[standing, 0]) > stop + 0.05 and np.max(log.joint_q[standing, 3]) < -stop - 0.05
+    feet_y = log.foot_pos[standing][:, :, 1]
+    inside = np.minimum(np.abs(log.com[standing, 1] - feet_y[:, 0]), np.abs(log.com[standing, 1] - feet_y[:, 1]))
+    assert np.min(inside) > hip_reach(robot), np.min(inside)
+
+
 @pytest.mark.parametrize("fail_time", [3.0, 3.5])
 def test_after_a_fan_failure_the_survivors_gimbal_does_not_push_the_body(fail_time):
     """Two failure times that fell before (session 6): one fan left, the QP used to tilt its gimbal to its stop

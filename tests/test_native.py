@@ -50,6 +50,8 @@ def _random_refs(robot, state, variant):
     refs.hold_gimbals = variant % 4 == 3
     if variant % 2:  # one foot toward a load above the preload, the other (if down) toward one below it
         refs.spring_load = {"left": 30.0, "right": 5.0} if variant % 3 else {"left": 40.0}
+    if variant % 4 == 2:
+        refs.force_regularization = 0.1
     return refs
 
 
@@ -73,7 +75,8 @@ def test_the_cpp_state_matches_pinocchio_in_python(built):
 @pytest.mark.parametrize("variant", range(8))
 def test_the_cpp_builder_writes_the_python_builders_qp(built, variant):
     """Same state, same references: every matrix, bound and task row agrees (contacts ramped, a swing foot,
-    tilted contact frames, a thrust plan, a failed fan, springs on and off their stops, spring loads asked for)."""
+    tilted contact frames, a thrust plan, a failed fan, springs on and off their stops, spring loads asked for, this
+    tick's own weight on the feet's forces)."""
     robot = load_harpy()
     config = WbcConfig(min_collective_thrust=5.0 if variant % 2 else 0.0, gimbal_hold_slew=5.0 if variant == 7 else 0.0)
     config.weights = dict(config.weights, spring_damping=1.0 if variant % 3 == 1 else 0.0,

@@ -423,3 +423,11 @@ def test_a_spring_load_that_is_not_a_force_is_refused_by_name(robot):
         refs = References(com=state.com.copy(), posture=robot.q_neutral, spring_load=load)
         with pytest.raises(ParameterError, match="spring_load"):
             WbcBuilder(robot).build(state, refs)
+
+
+def test_a_force_weight_that_is_not_a_weight_is_refused_by_name(robot):
+    state = RobotState(robot).update(robot.q_neutral, np.zeros(robot.model.nv))
+    for weight in (float("nan"), -1e-2, "1e-2"):
+        refs = References(com=state.com.copy(), posture=robot.q_neutral, force_regularization=weight)
+        with pytest.raises(ParameterError, match="force_regularization"):
+            WbcBuilder(robot).build(state, refs)

@@ -102,6 +102,7 @@ HALT_ENTRY_MARGIN = 0.01  # m: a stand begins only with the lateral capture poin
 HALT_STEP_MARGIN = 0.03  # m: stepping toward a stand, the swing foot lands this much further out than that asks
 HALT_STEP_REACH = 0.4  # m: ... but moved out no further than this from the stance foot, sideways
 HALT_MAX_STAGGER = 0.08  # m: a stand begins only with the feet this close to side by side (along the heading)
+HALT_FORCE_REGULARIZATION = 1e-1  # standing, the QP's weight on the feet's forces (1e-4 walking), N^-2: see _halt_refs
 PUSH_COLLECTIVE_MARGIN = 1.3  # the gimbal cone is met by chords, and the fans lag: keep this much more lift
 
 
@@ -461,6 +462,10 @@ class Walker:
         load = max(weight - float(np.sum(made)), 0.0)
         share = min(max((cop_y - left[1]) / (right[1] - left[1]), 0.0), 1.0) if abs(right[1] - left[1]) > 1e-6 else 0.5
         refs.spring_load = {"left": (1.0 - share) * load, "right": share * load}
+        # each foot's load is pinned for the tick to its spring's, so a CoM acceleration the loads cannot give is asked
+        # of the feet's squeeze: their tarsi lean, and a lateral force pair moves load between them. Held for seconds
+        # at the friction pyramid's edge, it slid the feet 6-7 cm; a heavier weight on the forces keeps it small
+        refs.force_regularization = HALT_FORCE_REGULARIZATION
         return refs
 
     def _fan_ramp(self, t: float) -> float | None:

@@ -158,7 +158,7 @@ struct Config {
   // weights (w) and their square roots (sq)
   double w_contact = 0, w_com = 0, w_torso = 0, w_swing = 0, w_posture = 0, w_angular_momentum = 0,
          w_thrust_effort = 0, w_thrust_smoothness = 0, w_thrust_net_horizontal = 0, w_thrust_tracking = 0,
-         w_spring_damping = 0, w_spring_load = 0;
+         w_spring_damping = 0, w_spring_load = 0, w_force_regularization = 0;
   // row starts in G
   int row_friction[2] = {0, 0}, row_thrust[2] = {0, 0}, row_spring = 0, row_share = 0;
   double stop_tolerance = 1e-3, min_contact_weight = 1e-6;
@@ -169,7 +169,8 @@ enum RefSlot {
   R_COM = 0, R_COM_VEL = 3, R_COM_ACC = 6, R_BASE_ROT = 9, R_BASE_W = 18, R_ALPHA = 21, R_CONTACT_ROT = 23,
   R_HAS_CONTACT_ROT = 41, R_THRUST_PREV = 43, R_THRUST_REF = 47, R_HAS_THRUST_REF = 51, R_FRACTION = 52,
   R_EFFORT = 53, R_HAS_EFFORT = 54, R_SWING = 55, R_HAS_SWING = 73, R_POSTURE = 75, R_HAS_POSTURE = 81,
-  R_FAN_ENABLED = 82, R_HOLD_GIMBALS = 84, R_SPRING_LOAD = 85, R_HAS_SPRING_LOAD = 87, R_SIZE = 89
+  R_FAN_ENABLED = 82, R_HOLD_GIMBALS = 84, R_SPRING_LOAD = 85, R_HAS_SPRING_LOAD = 87,
+  R_FORCE_REG = 89, R_HAS_FORCE_REG = 90, R_SIZE = 91
 };
 
 struct Builder {
@@ -302,6 +303,9 @@ struct Builder {
     const py::object effort = refs.attr("thrust_effort");
     r[R_HAS_EFFORT] = effort.is_none() ? 0.0 : 1.0;
     if (!effort.is_none()) r[R_EFFORT] = py::cast<double>(effort);
+    const py::object force_reg = refs.attr("force_regularization");
+    r[R_HAS_FORCE_REG] = force_reg.is_none() ? 0.0 : 1.0;
+    if (!force_reg.is_none()) r[R_FORCE_REG] = py::cast<double>(force_reg);
     const py::object posture = refs.attr("posture");
     r[R_HAS_POSTURE] = posture.is_none() ? 0.0 : 1.0;
     if (!posture.is_none()) {
@@ -555,6 +559,8 @@ struct Builder {
     for (int a = 0; a < 4; ++a) g[t0i + a] = -c.w_thrust_smoothness * r[R_THRUST_PREV + a];
     if (r[R_HAS_EFFORT] > 0.5)
       for (int a = 0; a < 4; ++a) H(t0i + a, t0i + a) += r[R_EFFORT] - c.w_thrust_effort;
+    if (r[R_HAS_FORCE_REG] > 0.5)
+      for (int a = 0; a < 6; ++a) H(nv + a, nv + a) += r[R_FORCE_REG] - c.w_force_regularization;
     if (r[R_HAS_THRUST_REF] > 0.5 && c.w_thrust_tracking > 0) {
       for (int a = 0; a < 4; ++a) {
         H(t0i + a, t0i + a) += c.w_thrust_tracking;
@@ -620,7 +626,7 @@ PYBIND11_MODULE(_wbc_tick, m) {
       FIELD(angular_momentum_kd) FIELD(contact_kv) FIELD(spring_kd) FIELD(spring_load_kp)
       FIELD(spring_load_kd) FIELD(stroke) FIELD(w_spring_load) FIELD(w_contact) FIELD(w_com) FIELD(w_torso)
       FIELD(w_swing) FIELD(w_posture) FIELD(w_angular_momentum) FIELD(w_thrust_effort) FIELD(w_thrust_smoothness)
-      FIELD(w_thrust_net_horizontal) FIELD(w_thrust_tracking) FIELD(w_spring_damping) FIELD(row_spring)
+      FIELD(w_thrust_net_horizontal) FIELD(w_thrust_tracking) FIELD(w_spring_damping) FIELD(w_force_regularization) FIELD(row_spring)
       FIELD(row_share) FIELD(stop_tolerance) FIELD(min_contact_weight)
 #undef FIELD
       .def("set_rows", [](Config &c, std::array<int, 2> friction, std::array<int, 2> thrust) {

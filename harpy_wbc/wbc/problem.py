@@ -160,6 +160,9 @@ class References:
             a foot's load along its tarsus is the spring's ``F_0 + k s``, so it changes only as fast as the legs
             compress or relax it. The ``spring_load`` task asks for :math:`\ddot s = k_p (s^* - s) - k_d \dot s`,
             :math:`s^* = (F^* - F_0) / k` within the stroke (0, on the stop, for a load below the preload).
+        force_regularization: this tick's ``force_regularization`` weight (None: the config's), e.g. higher standing
+            on two feet, where an internal force between them (a squeeze) changes nothing the tasks see but what the
+            pinned spring loads allow, and slides the feet.
     """
 
     com: np.ndarray
@@ -177,6 +180,7 @@ class References:
     thrust_effort: float | None = None
     hold_gimbals: bool = False
     spring_load: dict | None = None
+    force_regularization: float | None = None
 
     def feet_in_contact(self) -> list[int]:
         """Indices (into ``SIDES``) of the feet whose contact weight makes them active (at least
@@ -270,6 +274,7 @@ class WbcBuilder:
         self._chord_cos = np.array([math.cos(half) for _, half in self.chords])
         self._chord_min = float(self._chord_cos.min())
         self._thrust_idx = np.arange(20, 24)
+        self._force_idx = np.arange(nv, nv + 6)
         # fixed sizes, allocated once: G = [A; C] and its bounds, so a dense solver gets one matrix
         self.n_eq = 8
         self.n_in = 6 + 2 * 5 + 2 * (2 + len(self.chords) + 1) + 2 + 1
@@ -342,7 +347,8 @@ class WbcBuilder:
             setattr(c, name, getattr(cfg, name))
         c.stroke = float(self.spring_stroke)
         for name in ("contact", "com", "torso", "swing", "posture", "angular_momentum", "thrust_effort",
-                     "thrust_smoothness", "thrust_net_horizontal", "thrust_tracking", "spring_damping", "spring_load"):
+                     "thrust_smoothness", "thrust_net_horizontal", "thrust_tracking", "spring_damping", "spring_load",
+                     "force_regularization"):
             setattr(c, f"w_{name}", float(w.get(name, 0.0)))
         c.set_rows([self.rows[f"friction_{s}"].start for s in SIDES], [self.rows[f"thrust_{s}"].start for s in SIDES])
         c.row_spring, c.row_share = self.rows["spring_stops"].start, self.rows["thrust_share"].start
@@ -461,6 +467,9 @@ class WbcBuilder:
             for side, load in refs.spring_load.items():
                 if side not in SIDES or not (isinstance(load, (int, float)) and math.isfinite(load) and load >= 0):
                     raise ParameterError(f"References.spring_load needs left/right loads >= 0 N, got {side!r}: {load!r}")
+        f_reg = refs.force_regularization
+        if f_reg is not None and not (isinstance(f_reg, (int, float)) and math.isfinite(f_reg) and f_reg >= 0):
+            raise ParameterError(f"References.force_regularization must be a weight >= 0, got {f_reg!r}")
         if s.native is not None and self.native is not False:
             return self._build_native(s, refs)
         G, glo, gup, lb, ub, rows = self.G, self.glo, self.gup, self.lb, self.ub, self.rows
@@ -644,6 +653,8 @@ class WbcBuilder:
         g[20:24] = -w["thrust_smoothness"] * prev.reshape(4)
         if refs.thrust_effort is not None:
             H[self._thrust_idx, self._thrust_idx] += refs.thrust_effort - w["thrust_effort"]
+        if refs.force_regularization is not None:
+            H[self._force_idx, self._force_idx] += refs.force_regularization - w["force_regularization"]
         if refs.thrust_ref is not None and w.get("thrust_tracking", 0.0) > 0:
             wt = w["thrust_tracking"]
             H[self._thrust_idx, self._thrust_idx] += wt
