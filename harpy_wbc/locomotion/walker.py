@@ -69,6 +69,10 @@ Each tick :class:`Walker` turns the measured state into :class:`~harpy_wbc.wbc.p
   and relax the other. The QP, which sees one tick, does not do that by itself (measured: 220 ms to move 25 N onto
   a foot just landed, while the CoM ran on toward it), so the stand asks for the loads
   (:attr:`~harpy_wbc.wbc.problem.References.spring_load`) that put the centre of pressure where it is planned.
+  Stepping toward a stand (:meth:`Walker._stand_step`), each foot lands past where the lateral capture point will be
+  at its touchdown (the MPC's walk in place lands inside it, so that the sway swings back), and the stand keeps the
+  CoM at least :func:`hip_reach` inside each foot (nearer, the hip is on its adduction stop). Standing, the QP's
+  weight on the feet's forces is :data:`HALT_FORCE_REGULARIZATION`.
 
 Frames: world (z up); the heading frame is the world rotated by ``heading`` about z.
 """
