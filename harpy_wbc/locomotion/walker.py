@@ -530,10 +530,12 @@ class Walker:
         return xi
 
     def _stand_step(self, t: float, state: RobotState, foothold: np.ndarray, t_end: float) -> np.ndarray:
-        """Stepping toward a stand: the MPC's next foothold (heading frame, m) moved out sideways, if need be, to
-        :data:`HALT_STEP_MARGIN` beyond where the lateral capture point will be at touchdown (``t_end``, s;
-        :meth:`_lateral_capture_at`), so the stand can begin there (the MPC plans a walk in place, whose feet land
-        inside it: the sway swings back)."""
+        """Stepping toward a stand: the MPC's next foothold (heading frame, m) moved out sideways, if need be, so that
+        the lateral capture point at touchdown (``t_end``, s; :meth:`_lateral_capture_at`) is inside it by the hips'
+        reach, :data:`HALT_ENTRY_MARGIN` and :data:`HALT_STEP_MARGIN` (for the prediction's error, 0-4 cm measured),
+        and the stand can begin there. The MPC plans a walk in place, whose feet land inside the capture point so that
+        the sway swings back. The foot is moved out at most :data:`HALT_STEP_REACH` from the stance foot; a foothold
+        of the MPC's further out is kept."""
         xi = self._lateral_capture_at(t, state, t_end)
         stance = self._to_heading(state.foot[f"{self.stance}_foot"]["position"][:2])[1]
         sign = 1.0 if _OTHER[self.stance] == "left" else -1.0

@@ -140,7 +140,7 @@ class WbcConfig:
 
 @dataclass
 class References:
-    """What the QP tracks this tick (world frame, SI units).
+    r"""What the QP tracks this tick (world frame, SI units).
 
     Attributes:
         com, com_velocity, com_acceleration: CoM reference (m, m/s, m/s^2).
