@@ -147,6 +147,19 @@ def test_fan_monitor_finds_a_dead_fan_and_spares_a_healthy_one():
     assert monitor.failure_time[0] == pytest.approx(101 * 0.002 + 9 * 0.002, abs=0.003)
 
 
+def test_fan_monitor_finds_a_fan_that_died_at_rest_when_it_is_commanded_up():
+    """A fan dead at 0 N and then commanded to 53 N falls short of its lag model by only (1 - beta) 53 = 1.06 N a tick:
+    re-synchronised to the measurement each tick, the model never got 2 N ahead (missed before session 9)."""
+    beta = np.exp(-0.002 / 0.1)
+    monitor = FanMonitor(beta)
+    for k in range(100):  # both fans idle at 0 N until tick 50, then commanded to full; the left makes nothing
+        command = np.array([53.0, 53.0]) if k >= 50 else np.zeros(2)
+        thrust = np.array([0.0, 53.0 * (1.0 - beta ** max(k - 50, 0))])
+        monitor.update(k * 0.002, thrust, command)
+    assert monitor.failed == [True, False]
+    assert monitor.failure_time[0] == pytest.approx(0.002 * (50 + 2 + 10), abs=0.005)
+
+
 def test_slope_contact_frames_turn_with_the_ground():
     terrain = Terrain(slope_deg=20.0, slope_start_x=0.5)
     np.testing.assert_allclose(terrain.normal_rotation(0.0), np.eye(3))

@@ -33,12 +33,16 @@ class FanMonitor:
     r"""Finds a failed fan from the measured thrust.
 
     Each fan's lag model runs open loop on the commands, :math:`\hat T_{k+1} = \beta \hat T_k + (1 - \beta) T_{cmd,k}`,
-    re-synchronised to the measurement while the two agree; a fan that makes ``tolerance`` N (or 30 %)
-    less than its model for ``ticks`` ticks in a row has failed.
+    re-synchronised to the measurement while the two agree within ``resync`` N; a fan that makes ``tolerance`` N
+    (or 30 %) less than its model for ``ticks`` ticks in a row has failed. The model is not re-synchronised to a
+    measurement further below it: a fan that dies at rest and is then commanded up falls short of its model by only
+    :math:`(1 - \beta) T_{cmd}` a tick (1.06 N at 53 N with the fans' 0.1 s lag), which must add up to be found
+    (re-synchronised every tick below ``tolerance``, it never was: measured walking in place, a fan dead at 2 N was
+    commanded to 53 N for 0.65 s and not found, and the robot fell).
     """
 
-    def __init__(self, beta: float, tolerance: float = 2.0, ticks: int = 10):
-        self.beta, self.tolerance, self.ticks = beta, tolerance, ticks
+    def __init__(self, beta: float, tolerance: float = 2.0, ticks: int = 10, resync: float = 0.5):
+        self.beta, self.tolerance, self.ticks, self.resync = beta, tolerance, ticks, resync
         self.failed = [False, False]
         self.failure_time: list[float | None] = [None, None]
         self._model: list | None = None  # per fan, the thrust the lag model predicts (N)
@@ -55,7 +59,7 @@ class FanMonitor:
             self._count[j] = self._count[j] + 1 if short else 0
             if self._count[j] >= self.ticks and not self.failed[j]:
                 self.failed[j], self.failure_time[j] = True, t
-            if not short and not self.failed[j]:
+            if model[j] - measured[j] <= self.resync and not self.failed[j]:
                 model[j] = measured[j]  # healthy: follow the measurement
             model[j] = beta * model[j] + (1.0 - beta) * float(command[j])
 
