@@ -506,7 +506,7 @@ class Walker:
     def _liftoff(self, t: float, state: RobotState, side: str) -> None:
         c = self.cfg
         start = state.foot[f"{side}_foot"]["position"].copy()
-        self._update_step_target(t, state, t + c.swing_time)
+        self._update_step_target(t, state, t + c.swing_time)  # (self.swing is still the last swing's)
         self.swing = SwingTrajectory(start, self._landing_point(start[:2] if self.plan is None else None), c.step_height,
                                      t, c.swing_time, approach=c.approach_height)
         self.phase = "swing"
@@ -553,10 +553,16 @@ class Walker:
                 return float(tau)
         return sw.t_end
 
-    def _update_step_target(self, t: float, state: RobotState, t_end: float) -> None:
-        """The next foothold: the MPC's, or toward a stand :meth:`_stand_step`'s (after a failure, ``halt``)."""
+    def _update_step_target(self, t: float, state: RobotState, touchdown: float | None = None) -> None:
+        """The next foothold: the MPC's, or toward a stand :meth:`_stand_step`'s (after a failure, ``halt``), for a
+        touchdown at ``touchdown`` (s; None: :meth:`_expected_touchdown`, which samples the swing curve, about 0.4 ms,
+        and so is worked out only toward a stand)."""
         toward_stand = self.cfg.halt and self._failure_time is not None and not self._halted and self.plan is not None
-        self._step_target = self._stand_step(t, state, self.plan.footholds[0], t_end) if toward_stand else None
+        if not toward_stand:
+            self._step_target = None
+            return
+        t_end = self._expected_touchdown(t) if touchdown is None else touchdown
+        self._step_target = self._stand_step(t, state, self.plan.footholds[0], t_end)
 
     def _landing_point(self, xy=None) -> np.ndarray:
         """The swing curve's end (foot frame, world) over the planned foothold (or ``xy``)."""
@@ -611,7 +617,7 @@ class Walker:
             contact[swing_side] = 0.0
             sw = self.swing
             if t < sw.t_end - c.freeze_time and self.plan is not None:
-                self._update_step_target(t, state, self._expected_touchdown(t))
+                self._update_step_target(t, state)
                 sw.retarget(t, self._landing_point())
             p, v, a = sw.sample(t)
             if t > sw.t_end:  # late: keep reaching down

@@ -59,6 +59,11 @@ SPRING_STOP_TOLERANCE = 1e-3  # m
 MIN_CONTACT_WEIGHT = 1e-6
 
 
+def _is_nonnegative_number(x) -> bool:
+    """A finite number >= 0 (a load in N, a weight), not a string, NaN or None."""
+    return isinstance(x, (int, float)) and math.isfinite(x) and x >= 0
+
+
 def inscribed_friction(friction: float, margin: float) -> float:
     """The per-axis coefficient of the friction pyramid inscribed in the cone ``friction`` with ``margin``:
     ``|f_t1|, |f_t2| <= mu (1 - margin) / sqrt 2 f_n``."""
@@ -274,7 +279,7 @@ class WbcBuilder:
         self._chord_cos = np.array([math.cos(half) for _, half in self.chords])
         self._chord_min = float(self._chord_cos.min())
         self._thrust_idx = np.arange(20, 24)
-        self._force_idx = np.arange(nv, nv + 6)
+        self._force_idx = np.concatenate([np.arange(self.n)[self.layout.force(i)] for i in range(2)])
         # fixed sizes, allocated once: G = [A; C] and its bounds, so a dense solver gets one matrix
         self.n_eq = 8
         self.n_in = 6 + 2 * 5 + 2 * (2 + len(self.chords) + 1) + 2 + 1
@@ -465,10 +470,10 @@ class WbcBuilder:
             self._constant_cost()
         if refs.spring_load is not None:  # before either build path reads them
             for side, load in refs.spring_load.items():
-                if side not in SIDES or not (isinstance(load, (int, float)) and math.isfinite(load) and load >= 0):
+                if side not in SIDES or not _is_nonnegative_number(load):
                     raise ParameterError(f"References.spring_load needs left/right loads >= 0 N, got {side!r}: {load!r}")
         f_reg = refs.force_regularization
-        if f_reg is not None and not (isinstance(f_reg, (int, float)) and math.isfinite(f_reg) and f_reg >= 0):
+        if f_reg is not None and not _is_nonnegative_number(f_reg):
             raise ParameterError(f"References.force_regularization must be a weight >= 0, got {f_reg!r}")
         if s.native is not None and self.native is not False:
             return self._build_native(s, refs)
