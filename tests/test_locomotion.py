@@ -284,7 +284,7 @@ def test_one_fan_stands_the_robot_on_a_line_of_feet(fan, fail_time):
     after, last = log.t > fail_time + 1.0, log.t > fail_time + 4.0
     assert np.all(log.thrust[after, dead] == 0.0)
     assert np.mean(log.thrust[last, alive]) > 2.0  # the survivor lifts ...
-    assert np.max(np.abs(log.gimbal_cmd[after, alive])) > 0.05  # ... and tilts, holding the sagittal plane
+    assert np.max(np.abs(log.gimbal_cmd[after, alive])) > 0.02  # ... and tilts, holding the sagittal plane (0.03-0.5 rad)
     assert np.ptp(log.com[last, 0]) < 0.02 and np.ptp(log.com[last, 1]) < 0.02  # standing, not walking
 
 

@@ -130,6 +130,27 @@ def test_gantry_holds_pitch_and_yaw_under_a_push(robot):
     assert abs(m.v[1]) > 0.01 or abs(m.imu_rpy[0]) > 1e-4  # the push did move the free directions
 
 
+def test_feet_pushed_sideways_below_their_friction_limit_stay_put(robot):
+    """On the gantry (pitch held), the fans' gimbals push the body along x at 0.4 of the feet's normal force, 0.57 of
+    the friction coefficient: the feet must not slide. With MuJoCo's default impratio of 1 they creep 13 mm/s."""
+    plant = HarpyPlant(PlantConfig(gantry=True, imu_noise=QUIET), robot)
+    plant.reset()
+    thrust, weight = 10.0, robot.mass * G
+    gimbal = 0.44  # rad: 2 T sin(g) / (m g - 2 T cos(g)) = 0.40
+    cmd = _hold(plant, (thrust, thrust))
+    cmd.gimbal = np.array([gimbal, gimbal])
+    feet = []
+    for _ in range(1500):
+        m = plant.step(cmd)
+        feet.append(plant.foot_positions()[:, :2].copy())
+    total = m.foot_forces["left"] + m.foot_forces["right"]
+    ratio = math.hypot(total[0], total[1]) / total[2]
+    assert ratio == pytest.approx(2 * thrust * math.sin(gimbal) / (weight - 2 * thrust * math.cos(gimbal)), rel=0.05)
+    assert ratio > 0.5 * robot.params.contact.friction
+    drift = np.linalg.norm(feet[-1] - feet[499], axis=1)  # over the last 2 s
+    assert np.all(drift < 1e-3), f"feet crept {drift * 1e3} mm in 2 s"
+
+
 def test_slope_and_box_terrain_where_the_terrain_says(robot):
     terrain = Terrain(slope_deg=20.0, slope_start_x=0.5, boxes=[Box((2.0, 3.0, 0.1), (0.2, 0.4, 0.2))])
     plant = HarpyPlant(PlantConfig(terrain=terrain, imu_noise=QUIET), robot)
@@ -159,6 +180,8 @@ def test_bad_configuration_is_refused():
         PlantConfig(physics_dt=0.001, control_dt=0.0015)
     with pytest.raises(ParameterError, match="drive_mode"):
         PlantConfig(drive_mode="voltage")
+    with pytest.raises(ParameterError, match="impratio"):
+        PlantConfig(impratio=0.0)
 
 
 def test_nan_command_never_reaches_the_actuators(plant):

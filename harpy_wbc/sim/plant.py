@@ -4,6 +4,8 @@ What the spec adds to the URDF (never a second robot description):
 
 * a free joint on ``base_link`` or, in gantry mode, slides x, y, z and a roll hinge, so pitch and yaw
   are held as in the thesis's Simscape model;
+* elliptic friction cones, with friction constraints ``impratio`` (100) times stiffer than MuJoCo's default, so a
+  foot held below its friction limit stays put instead of creeping (``PlantConfig.impratio``);
 * the floor (a plane), an optional slope and boxes, all with ``contact.friction``; robot collision
   geoms touch terrain but not each other (contype 2 / conaffinity 1 against the terrain's 1 / 2);
 * the ankle springs as stiff spring-dampers with preload: ``stiffness`` k and ``springref = -preload/k``
@@ -50,6 +52,10 @@ class PlantConfig:
         imu_noise: the IMU's noise model; ``ImuNoise(0, 0, 0, 0)`` for a perfect sensor.
         thruster_time_constant: fan spin-up lag (s); None takes the parameter file's.
         seed: seed of the sensor noise.
+        impratio: MuJoCo's ``option.impratio``, how much stiffer the friction constraints are than the normal ones,
+            1 .. 1000. MuJoCo's default of 1 lets a foot loaded below its friction limit creep like a viscous
+            contact (measured on the gantry: 6 mm/s at 0.29 of the limit, 13 mm/s at 0.57); 100, MuJoCo Menagerie's
+            legged robots' value, holds it to 0.2 mm/s without changing the friction coefficient.
     """
 
     physics_dt: float = 0.001
@@ -62,6 +68,7 @@ class PlantConfig:
     imu_noise: ImuNoise = field(default_factory=ImuNoise)
     thruster_time_constant: float | None = None
     seed: int = 0
+    impratio: float = 100.0
 
     def __post_init__(self):
         if not 0.0005 <= self.physics_dt <= 0.002:
@@ -71,6 +78,8 @@ class PlantConfig:
             raise ParameterError(f"control_dt {self.control_dt} s must be a multiple of physics_dt {self.physics_dt} s")
         if self.drive_mode not in DRIVE_MODES:
             raise ParameterError(f"drive_mode must be one of {DRIVE_MODES}, got {self.drive_mode!r}")
+        if not (isinstance(self.impratio, (int, float)) and 1.0 <= self.impratio <= 1000.0):
+            raise ParameterError(f"impratio must be a number in [1, 1000], got {self.impratio!r}")
 
 
 def build_mj_spec(robot: HarpyModel, config: PlantConfig) -> mujoco.MjSpec:
@@ -80,6 +89,7 @@ def build_mj_spec(robot: HarpyModel, config: PlantConfig) -> mujoco.MjSpec:
     spec.option.timestep = config.physics_dt
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+    spec.option.impratio = config.impratio  # stiff friction: no creep below the friction limit (PlantConfig)
     base = spec.body("base_link")
     if config.gantry:
         for name, axis in (("gantry_x", (1, 0, 0)), ("gantry_y", (0, 1, 0)), ("gantry_z", (0, 0, 1))):
