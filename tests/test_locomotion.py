@@ -10,6 +10,7 @@ from harpy_wbc.errors import ParameterError
 from harpy_wbc.locomotion.walker import WalkerConfig
 from harpy_wbc.mpc.lip_mpc import LipMpc, MpcConfig
 from harpy_wbc.reduced.lip import ThrusterLip
+from harpy_wbc.scenarios.runner import run_setup
 from harpy_wbc.sim.terrain import Terrain
 from harpy_wbc.wbc.controller import FanMonitor
 
@@ -23,6 +24,8 @@ def test_walker_config_rejects_bad_values():
         WalkerConfig(first_stance="middle")
     with pytest.raises(ParameterError, match="yaw_rate_gain"):
         WalkerConfig(yaw_rate_gain=0.0)
+    with pytest.raises(ParameterError, match="speed_bias_fraction"):
+        WalkerConfig(speed_bias_fraction=-0.5)
 
 
 def test_fans_behind_the_com_shift_the_pivot_back():
@@ -196,6 +199,21 @@ def test_push_with_the_fans_is_recovered():
     m = scenarios.run("push", {"impulse_ns": 4.0, "push_time": 2.0}, duration=4.5).metrics
     _check_common(m)
     assert m["recovered"] and m["success"], m
+
+
+def test_a_push_does_not_wind_up_the_speed_integral():
+    """Stepping in place, a 4 N s push forward: while the robot runs on, the speed integral stays within its bound at a
+    zero command (0.05 m/s), and in the last second the robot is at rest (MuJoCo's state). Unbounded, it wound to
+    -0.39 m/s, and the robot walked backward after it had stopped: 0.36 m/s in the last second, not recovered."""
+    scenario = scenarios.get_scenario("push")
+    params = scenario.resolve({"impulse_ns": 4.0, "push_time": 3.0})
+    setup = scenario.build(params, 0)
+    walker, bias = setup.controller.walker, []
+    result = run_setup(setup, "push", params, 7.0, 0, observer=lambda m, plant: bias.append(walker.speed_bias))
+    m = result.metrics
+    _check_common(m)
+    assert max(abs(b) for b in bias) <= 0.05 + 1e-12
+    assert m["recovered"] and m["end_speed_mps"] < 0.3, m
 
 
 def test_the_legs_alone_recover_a_sideways_push():

@@ -27,9 +27,12 @@ Each tick :class:`Walker` turns the measured state into :class:`~harpy_wbc.wbc.p
   impact: the plan starts from the velocity it left, and it is not learnt as a lasting force (a 1 N s push
   reads as 125 m/s^2 for one tick; learnt, it made the MPC step for a force that was gone).
 * **Speed integral.** The speed handed to the MPC is the command plus
-  :math:`k_i \int (v_{cmd} - v)\, dt` (bounded by ``max_speed_bias``): the loop's own offset (about 30 %
+  :math:`k_i \int (v_{cmd} - v)\, dt` (bounded by ``max_speed_bias``, and below): the loop's own offset (about 30 %
   short at 0.5 m/s without it, from the landing impacts the LIP does not model) is integrated out, as a
-  cruise control would.
+  cruise control would. The offset is a share of the command (the bias settles at 0.2-0.25 of it), so the
+  integral may not grow past ``speed_bias_fraction`` of the command plus :data:`SPEED_BIAS_FLOOR` (anti-windup):
+  without that, a 4 N s push while stepping in place wound it to -0.39 m/s in the second the robot ran on, and the
+  robot then walked backward at 0.15-0.2 m/s for 3 s after it had stopped.
 * **Torso** level with yaw ``heading``; thrust tracked from the MPC's plan.
 * **Yaw without fans** (``yaw_rate_gain``). The centroidal yaw momentum changes by
   :math:`\tau_z = (p - c)_x f_y - (p - c)_y f_x`; on one point foot the pendulum's force :math:`f = m\omega^2 (c - p)`
@@ -107,6 +110,7 @@ HALT_STEP_MARGIN = 0.03  # m: stepping toward a stand, the swing foot lands this
 HALT_STEP_REACH = 0.4  # m: ... but moved out no further than this from the stance foot, sideways
 HALT_MAX_STAGGER = 0.08  # m: a stand begins only with the feet this close to side by side (along the heading)
 HALT_FORCE_REGULARIZATION = 1e-1  # standing, the QP's weight on the feet's forces (1e-4 walking), N^-2: see _halt_refs
+SPEED_BIAS_FLOOR = 0.05  # m/s: the speed integral's bound at a zero command (WalkerConfig.speed_bias_fraction)
 PUSH_COLLECTIVE_MARGIN = 1.3  # the gimbal cone is met by chords, and the fans lag: keep this much more lift
 
 
@@ -181,7 +185,8 @@ class WalkerConfig:
     step_width: float | None = 0.1  # m, the feet's nominal lateral offset from the CoM; None: the stance's half-width
     double_support_gain: float = 15.0  # 1/s: in double support the CoM accelerates toward the commanded speed
     speed_integral_gain: float = 0.5  # 1/s: the speed handed to the MPC integrates the speed error
-    max_speed_bias: float = 0.4  # m/s, the integral's bound
+    max_speed_bias: float = 0.4  # m/s, the integral's bound ...
+    speed_bias_fraction: float = 0.5  # ... and it grows no further than this share of the command, plus 0.05 m/s
     observer_time: float = 0.3  # s, time constant of the disturbance observer (0: off)
     observer_impulse: float = 30.0  # m/s^2: a one-tick residual above this is an impulse (a push, an impact), not a force
     plan_friction: float | None = None  # the feet's friction coefficient the MPC bounds the pendulum with (None: not)
@@ -193,6 +198,8 @@ class WalkerConfig:
         for name in ("swing_time", "double_support_time", "ramp_time", "mpc_period"):
             if not getattr(self, name) > 0:
                 raise ParameterError(f"walker {name} must be > 0 s, got {getattr(self, name)!r}")
+        if not (isinstance(self.speed_bias_fraction, (int, float)) and 0 <= self.speed_bias_fraction < math.inf):
+            raise ParameterError(f"speed_bias_fraction must be a number >= 0, got {self.speed_bias_fraction!r}")
         if not (math.isfinite(self.speed) and abs(self.speed) <= 2.0):
             raise ParameterError(f"walking speed must be within +/-2 m/s, got {self.speed!r}")
         if self.first_stance not in SIDES:
@@ -598,8 +605,11 @@ class Walker:
         self._observe(t, state, thrust_now)
         if self._last_t is not None and c.speed_integral_gain > 0:
             error = c.speed - float(self._to_heading(state.com_velocity[:2])[0])
-            self.speed_bias = min(max(self.speed_bias + c.speed_integral_gain * error * (t - self._last_t),
-                                      -c.max_speed_bias), c.max_speed_bias)
+            bound = min(c.max_speed_bias, SPEED_BIAS_FLOOR + c.speed_bias_fraction * abs(c.speed))
+            bias = self.speed_bias + c.speed_integral_gain * error * (t - self._last_t)
+            if abs(bias) > bound and abs(bias) > abs(self.speed_bias):  # may not grow past the bound
+                bias = math.copysign(max(bound, abs(self.speed_bias)), bias)
+            self.speed_bias = bias
         self._last_t = t
         if self.phase == "double" and c.halt and self._halted:  # standing: the MPC's steps are not needed
             return self._halt_refs(t, state, z_ref, failed)
