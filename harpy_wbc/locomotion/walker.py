@@ -352,7 +352,8 @@ class Walker:
         """The fans' forward force (N, heading frame) with these vertical thrusts: ``m g_eff tan(phi)``."""
         if self.push_tan == 0.0:
             return 0.0
-        return self.robot.mass * max(self.lip.g - (f_left + f_right) / self.lip.mass, 0.0) * self.push_tan
+        m = self.lip.mass  # the robot's (HarpyModel.mass sums the URDF's inertias at every call)
+        return m * max(self.lip.g - (f_left + f_right) / m, 0.0) * self.push_tan
 
     def _on_fan_failure(self, failed) -> None:
         """Replan without the failed fan; switch to the ``on_fan_failure`` gait (the MPC is rebuilt for its
