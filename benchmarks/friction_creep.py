@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """How far MuJoCo's soft contacts let a foot creep below its friction limit, per ``PlantConfig.impratio``.
 
-    .venv/bin/python benchmarks/friction_creep.py          # 9 runs of 3 s on the gantry, about 10 s
+    .venv/bin/python benchmarks/friction_creep.py          # 6 runs of 3 s on the gantry, about 2 s
 
 On the gantry (pitch and yaw held) the robot stands in its neutral posture while both fans, 10 N each, tilt their
 gimbals so that the feet's tangential force is a given share of their normal force:

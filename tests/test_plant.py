@@ -130,7 +130,7 @@ def test_gantry_holds_pitch_and_yaw_under_a_push(robot):
     assert abs(m.v[1]) > 0.01 or abs(m.imu_rpy[0]) > 1e-4  # the push did move the free directions
 
 
-def test_feet_pushed_sideways_below_their_friction_limit_stay_put(robot):
+def test_feet_pushed_along_the_ground_below_their_friction_limit_stay_put(robot):
     """On the gantry (pitch held), the fans' gimbals push the body along x at 0.4 of the feet's normal force, 0.57 of
     the friction coefficient: the feet must not slide. With MuJoCo's default impratio of 1 they creep 13 mm/s."""
     plant = HarpyPlant(PlantConfig(gantry=True, imu_noise=QUIET), robot)
