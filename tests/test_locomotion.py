@@ -26,6 +26,8 @@ def test_walker_config_rejects_bad_values():
         WalkerConfig(yaw_rate_gain=0.0)
     with pytest.raises(ParameterError, match="speed_bias_fraction"):
         WalkerConfig(speed_bias_fraction=-0.5)
+    with pytest.raises(ParameterError, match="heading_follow"):
+        WalkerConfig(heading_follow=1.5)
 
 
 def test_fans_behind_the_com_shift_the_pivot_back():
@@ -388,6 +390,23 @@ def test_on_the_legs_alone_after_a_fan_failure_the_robot_walks_on(fan, fail_time
     assert np.all(log.thrust[log.t > fail_time + 1.0] < 0.1)
     assert m["distance_after_failure_m"] > 0.5, m
     assert 0.1 < np.mean(log.v[log.t > duration - 2.0, 0]) < 0.2
+
+
+def test_on_the_legs_alone_after_a_fan_failure_the_heading_gives_way_to_the_torsos_yaw():
+    """The left fan at 2.53125 s, on the legs (fell 3.9 s after the failure with the heading held: the torso's yaw
+    swung to 43 deg). At each touchdown the walk's heading now moves half-way to the torso's yaw (MuJoCo's state: no
+    fall in 10 s, the robot walks on, and at the end the torso's yaw is within 10 deg of the heading it walks)."""
+    scenario = scenarios.get_scenario("thruster-failure")
+    params = scenario.resolve({"fail": "left", "fail_time": 2.53125, "reaction": "legs"})
+    setup = scenario.build(params, 0)
+    result = run_setup(setup, "thruster-failure", params, 10.0, 0)
+    m, log, walker = result.metrics, result.log, setup.controller.walker
+    assert m["limit_violations"] == 0
+    assert not m["fell"], m
+    assert m["distance_after_failure_m"] > 0.5, m
+    yaw = log.imu_true_rpy[-1, 2]
+    assert abs((yaw - walker.cfg.heading + np.pi) % (2 * np.pi) - np.pi) < np.radians(10.0)
+    assert abs(walker.cfg.heading) > np.radians(2.0)  # it did turn
 
 
 def test_locomotion_scenarios_reject_bad_keys():

@@ -34,6 +34,11 @@ Each tick :class:`Walker` turns the measured state into :class:`~harpy_wbc.wbc.p
   without that, a 4 N s push while stepping in place wound it to -0.39 m/s in the second the robot ran on, and the
   robot then walked backward at 0.15-0.2 m/s for 3 s after it had stopped.
 * **Torso** level with yaw ``heading``; thrust tracked from the MPC's plan.
+* **A heading that gives way** (``heading_follow``, the legs-first reaction to a fan failure): with no fan to turn
+  the body, its yaw is held only through the short double supports (below), and it swings 20-60 deg off in the
+  falls measured. At each touchdown the heading then moves ``heading_follow`` of the way to the torso's yaw, so the
+  footholds are planned where the hips can reach them: 0.5 survives 188 of 210 failure cases on the legs, against
+  176 holding the heading and 179 following the yaw all the way.
 * **Yaw without fans** (``yaw_rate_gain``). The centroidal yaw momentum changes by
   :math:`\tau_z = (p - c)_x f_y - (p - c)_y f_x`; on one point foot the pendulum's force :math:`f = m\omega^2 (c - p)`
   is parallel to :math:`c - p`, so :math:`\tau_z = 0`: without fans only a double support (the feet's forces across
@@ -182,6 +187,7 @@ class WalkerConfig:
     fan_ramp_down: float = 0.0  # s: after a fan fails, the other one's thrust is ramped to 0 over this (0: kept)
     hold_gimbals_on_failure: bool = True  # after a fan fails, stepping: the QP may not tilt the gimbals further
     yaw_rate_gain: float | None = None  # 1/s: stepping, ask the QP for the yaw rate -gain x yaw error (module doc); None: PD
+    heading_follow: float = 0.0  # at each touchdown the heading moves this share of the way to the torso's yaw (module doc)
     step_width: float | None = 0.1  # m, the feet's nominal lateral offset from the CoM; None: the stance's half-width
     double_support_gain: float = 15.0  # 1/s: in double support the CoM accelerates toward the commanded speed
     speed_integral_gain: float = 0.5  # 1/s: the speed handed to the MPC integrates the speed error
@@ -200,6 +206,8 @@ class WalkerConfig:
                 raise ParameterError(f"walker {name} must be > 0 s, got {getattr(self, name)!r}")
         if not (isinstance(self.speed_bias_fraction, (int, float)) and 0 <= self.speed_bias_fraction < math.inf):
             raise ParameterError(f"speed_bias_fraction must be a number >= 0, got {self.speed_bias_fraction!r}")
+        if not (isinstance(self.heading_follow, (int, float)) and 0 <= self.heading_follow <= 1):
+            raise ParameterError(f"heading_follow must be a share in [0, 1], got {self.heading_follow!r}")
         if not (math.isfinite(self.speed) and abs(self.speed) <= 2.0):
             raise ParameterError(f"walking speed must be within +/-2 m/s, got {self.speed!r}")
         if self.first_stance not in SIDES:
@@ -645,6 +653,8 @@ class Walker:
                 self.touchdowns.append({"t": t, "side": swing_side, "planned": sw.target[:2].copy(),
                                         "actual": state.foot[f"{swing_side}_foot"]["position"][:2].copy(),
                                         "com": state.com[:2].copy(), "com_velocity": state.com_velocity[:2].copy()})
+                if c.heading_follow > 0:
+                    self._follow_yaw(state)
                 self._halted = c.halt and self._can_stand(state, failed)
                 if self._halted and self.halt_time is None:
                     self.halt_time = t
@@ -687,6 +697,20 @@ class Walker:
             self._yaw_rate_refs(refs, state)
         self.log = {"phase": 1.0 if self.phase == "swing" else 2.0}
         return refs
+
+    def _follow_yaw(self, state: RobotState) -> None:
+        """Move the heading ``heading_follow`` of the way to the torso's measured yaw (at a touchdown): the heading
+        frame, the torso's reference, the disturbance estimate (kept in the world) and the lane turn with it."""
+        c = self.cfg
+        R = state.base_rotation
+        error = (math.atan2(R[1, 0], R[0, 0]) - c.heading + math.pi) % (2.0 * math.pi) - math.pi
+        disturbance = self._to_world(self.disturbance)
+        c.heading = c.heading + c.heading_follow * error
+        ch, sh = math.cos(c.heading), math.sin(c.heading)
+        self.R_heading = np.array([[ch, -sh], [sh, ch]])
+        self.base_rotation = level_rotation(c.heading)
+        self.disturbance = self._to_heading(disturbance)
+        self.lane = float(self._to_heading(state.com[:2])[1])
 
     def _yaw_rate_refs(self, refs: References, state: RobotState) -> None:
         """Ask for the yaw rate ``-yaw_rate_gain * (yaw - heading)`` (rad/s) with no yaw stiffness: the reference

@@ -290,8 +290,9 @@ def build_failure(params: dict, seed: int) -> ScenarioSetup:
         walker = {"speed": params["speed"], "on_fan_failure": {**AFTER_FAN_FAILURE, "halt": True, "speed": 0.0},
                   "fan_ramp_down": params["other_fan_ramp_s"]}
     else:
-        walker = {"speed": params["speed"], "on_fan_failure": {**LEGS_ONLY_GAIT, **AFTER_FAN_FAILURE, "speed": 0.5 * params["speed"]},
-                  "fan_ramp_down": params["other_fan_ramp_s"]}
+        # ... and lets its heading follow half of the torso's yaw at each touchdown (Walker._follow_yaw)
+        after = {**LEGS_ONLY_GAIT, **AFTER_FAN_FAILURE, "speed": 0.5 * params["speed"], "heading_follow": 0.5}
+        walker = {"speed": params["speed"], "on_fan_failure": after, "fan_ramp_down": params["other_fan_ramp_s"]}
     return walking_setup(params, seed, walker=walker, fail=(side, params["fail_time"]), extra=extra)
 
 
