@@ -240,9 +240,7 @@ class Walker:
         self.ground = self.terrain.height
         self.posture = robot.q_neutral.copy() if posture is None else posture
         self.foot_radius = robot.params.geometry.foot_radius
-        ch, sh = math.cos(c.heading), math.sin(c.heading)
-        self.R_heading = np.array([[ch, -sh], [sh, ch]])  # heading frame -> world (x, y)
-        self.base_rotation = level_rotation(c.heading)
+        self._set_heading(c.heading)
         self.mpc_config = MpcConfig(form="nonlinear", step_time=c.swing_time + c.double_support_time, control_dt=c.mpc_period,
                                     w_thrust=c.w_thrust, max_collective_fraction=c.max_collective_fraction,
                                     w_lane=c.w_lane)
@@ -698,17 +696,25 @@ class Walker:
         self.log = {"phase": 1.0 if self.phase == "swing" else 2.0}
         return refs
 
+    def _set_heading(self, heading: float) -> None:
+        """The walk's heading (rad, world yaw): its frame and the torso's level reference."""
+        self.cfg.heading = heading
+        ch, sh = math.cos(heading), math.sin(heading)
+        self.R_heading = np.array([[ch, -sh], [sh, ch]])  # heading frame -> world (x, y)
+        self.base_rotation = level_rotation(heading)
+
+    def _yaw_error(self, state: RobotState) -> tuple[float, float]:
+        """The torso's measured yaw and its error from the heading, wrapped to [-pi, pi) (rad)."""
+        R = state.base_rotation
+        yaw = math.atan2(R[1, 0], R[0, 0])
+        return yaw, (yaw - self.cfg.heading + math.pi) % (2.0 * math.pi) - math.pi
+
     def _follow_yaw(self, state: RobotState) -> None:
         """Move the heading ``heading_follow`` of the way to the torso's measured yaw (at a touchdown): the heading
         frame, the torso's reference, the disturbance estimate (kept in the world) and the lane turn with it."""
         c = self.cfg
-        R = state.base_rotation
-        error = (math.atan2(R[1, 0], R[0, 0]) - c.heading + math.pi) % (2.0 * math.pi) - math.pi
         disturbance = self._to_world(self.disturbance)
-        c.heading = c.heading + c.heading_follow * error
-        ch, sh = math.cos(c.heading), math.sin(c.heading)
-        self.R_heading = np.array([[ch, -sh], [sh, ch]])
-        self.base_rotation = level_rotation(c.heading)
+        self._set_heading(c.heading + c.heading_follow * self._yaw_error(state)[1])
         self.disturbance = self._to_heading(disturbance)
         self.lane = float(self._to_heading(state.com[:2])[1])
 
@@ -716,8 +722,6 @@ class Walker:
         """Ask for the yaw rate ``-yaw_rate_gain * (yaw - heading)`` (rad/s) with no yaw stiffness: the reference
         rotation is level at the measured yaw (see the module doc). The rate is about the base's z axis, which is
         the world's to within the torso's roll and pitch (a few degrees)."""
-        R = state.base_rotation
-        yaw = math.atan2(R[1, 0], R[0, 0])
-        error = (yaw - self.cfg.heading + math.pi) % (2.0 * math.pi) - math.pi
+        yaw, error = self._yaw_error(state)
         refs.base_rotation = level_rotation(yaw)
         refs.base_angular_velocity = np.array([0.0, 0.0, -self.cfg.yaw_rate_gain * error])
