@@ -5,7 +5,8 @@ Definitions, all from MuJoCo's state and contact forces, never from the controll
 * ``fell``: the base below 40 % of its nominal height above the ground, |roll| or |pitch| above
   60 deg, or a body other than a foot touching the ground, at any tick.
 * ``distance_m``: base displacement along the direction of travel; ``mean_speed_mps`` that over the
-  time since the walk started.
+  time since the walk started. ``max_lateral_drift_m``: the base's largest displacement across the direction of
+  travel (horizontal, to its left or right) from where it was when the walk started.
 * ``max_friction_ratio``: the largest ``|f_t| / f_n`` of a foot in stance (f_n > 2 N).
 * ``max_foot_slip_m``: the largest horizontal travel of a foot (its sphere's centre) within one contact
   (f_n > 2 N). A sphere that rolls moves its centre without sliding (``r`` per radian of roll), so
@@ -96,6 +97,14 @@ def foot_sliding(log, robot, terrain=None) -> float:
     return worst
 
 
+def lateral_drift(log, direction, start: int = 0) -> float:
+    """The base's largest horizontal displacement across ``direction`` (m) from its position at tick ``start`` on."""
+    direction = np.asarray(direction, dtype=float)[:2]
+    across = np.array([-direction[1], direction[0]]) / np.linalg.norm(direction)
+    offsets = (log.q[start:, :2] - log.q[start, :2]) @ across
+    return float(np.max(np.abs(offsets))) if offsets.size else 0.0
+
+
 def _percentiles(values) -> dict:
     values = np.asarray(values, dtype=float)
     if values.size == 0:
@@ -136,6 +145,7 @@ def compute_metrics(log, setup, params: dict, scenario: str, seed: int, wall_tim
         "success": False,
         "distance_m": round(distance, 4),
         "mean_speed_mps": round(distance / moving_time, 4),
+        "max_lateral_drift_m": round(lateral_drift(log, direction, start), 4),
         "max_roll_deg": round(float(np.degrees(np.max(np.abs(log.imu_true_rpy[:, 0])))), 3),
         "max_pitch_deg": round(float(np.degrees(np.max(np.abs(log.imu_true_rpy[:, 1])))), 3),
         "thrust_mean_n": [round(float(x), 3) for x in log.thrust.mean(axis=0)],

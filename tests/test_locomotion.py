@@ -362,6 +362,21 @@ def test_stepping_toward_a_stand_the_foot_lands_out_past_the_lateral_capture_poi
     assert np.min(inside) > hip_reach(robot), np.min(inside)
 
 
+@pytest.mark.parametrize("fan, fail_time, speed", [("left", 4.375, 0.0), ("right", 3.625, 0.5)])
+def test_when_the_capture_point_runs_out_the_step_toward_a_stand_reaches_wide(fan, fail_time, speed):
+    """The two failures at other speeds that never stood in session 10: the lateral capture point ran toward the failed
+    fan's side, and the foot moved out for it, stopped 0.4 m from its stance foot, landed inside it. Moved out up to
+    :data:`~harpy_wbc.locomotion.walker.HALT_STEP_REACH` (0.5 m), it lands past it (MuJoCo's state: no fall, it
+    stands, and in a double support after the failure the feet were more than 0.42 m apart sideways)."""
+    r = scenarios.run("thruster-failure", {"fail": fan, "fail_time": fail_time, "speed": speed}, duration=fail_time + 3.0)
+    m, log = r.metrics, r.log
+    assert m["limit_violations"] == 0
+    assert not m["fell"] and m["stood_after_s"] is not None, m
+    both_down = (log.t > fail_time) & np.all(log.foot_force[:, :, 2] > 2.0, axis=1)
+    apart = np.abs(log.foot_pos[both_down, 0, 1] - log.foot_pos[both_down, 1, 1])
+    assert np.max(apart) > 0.42, np.max(apart)
+
+
 @pytest.mark.parametrize("fail_time", [3.0, 3.5])
 def test_after_a_fan_failure_the_survivors_gimbal_does_not_push_the_body(fail_time):
     """Two failure times that fell before (session 6): one fan left, the QP used to tilt its gimbal to its stop

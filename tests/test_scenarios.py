@@ -1,6 +1,7 @@
 """Scenarios in closed loop, shortened, judged from the simulator's own state and contact forces."""
 
 import json
+import math
 import subprocess
 import sys
 
@@ -14,7 +15,7 @@ from harpy_wbc.types import Command
 COMMON_KEYS = {
     "scenario", "params", "seed", "sim_time_s", "wall_time_s", "realtime_factor", "fell", "success", "distance_m",
     "mean_speed_mps", "max_roll_deg", "max_pitch_deg", "thrust_mean_n", "thrust_max_n", "thrust_energy_j",
-    "cost_of_transport", "max_friction_ratio", "max_foot_slip_m", "limit_violations", "qp_failures",
+    "cost_of_transport", "max_friction_ratio", "max_foot_slip_m", "max_lateral_drift_m", "limit_violations", "qp_failures",
     "mpc_failures", "controller_tick_us", "mpc_solve_us",
 }
 
@@ -198,6 +199,23 @@ def test_a_rolling_foot_is_not_sliding_but_a_dragged_one_is():
     log = _foot_log(robot, dragged)
     assert foot_sliding(log, robot) == pytest.approx(0.01, abs=1e-9)
     assert foot_slip(log) == pytest.approx(0.01, abs=1e-9)
+
+
+def test_lateral_drift_is_the_bases_largest_offset_across_the_travel_from_the_walks_start():
+    """Closed form: a base that goes 1 m along the heading while swaying sin(2 pi x) * 0.1 m to its left and right
+    (and whose position before the walk starts is ignored) drifts 0.1 m, whichever way the heading points."""
+    from types import SimpleNamespace
+
+    from harpy_wbc.metrics import lateral_drift
+
+    s = np.linspace(0.0, 1.0, 201)
+    for heading in (0.0, math.radians(90.0), math.radians(-30.0)):
+        along, across = np.array([math.cos(heading), math.sin(heading)]), np.array([-math.sin(heading), math.cos(heading)])
+        path = np.outer(s, along) + np.outer(0.1 * np.sin(2 * np.pi * s), across) + np.array([2.0, -1.0])
+        before = path[0] + np.array([0.5, 0.5])  # where it stood before the walk: not counted
+        q = np.zeros((202, 7))
+        q[0, :2], q[1:, :2] = before, path
+        assert lateral_drift(SimpleNamespace(q=q), along, start=1) == pytest.approx(0.1, rel=1e-3)
 
 
 def test_a_replay_floor_covers_the_whole_path():

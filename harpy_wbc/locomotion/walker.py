@@ -112,7 +112,10 @@ HALT_MAX_LIFT_FRACTION = 0.3  # ... and at most this (the gimbals' reach is tan(
 HALT_COP_MARGIN = 0.02  # m: standing, the centre of pressure is planned this far inside the feet
 HALT_ENTRY_MARGIN = 0.01  # m: a stand begins only with the lateral capture point this far inside the hips' reach
 HALT_STEP_MARGIN = 0.03  # m: stepping toward a stand, the swing foot lands this much further out than that asks
-HALT_STEP_REACH = 0.4  # m: ... but moved out no further than this from the stance foot, sideways
+# m: ... but moved out no further than this from the stance foot, sideways. On its abduction stop (0.5 rad) a foot is
+# 0.39 m from the torso's middle, and the torso moves toward it in the swing: a 0.47 m step was landed (0.4 m left the
+# capture point past the foot in 2 of 56 failure cases at 0 and 0.5 m/s, docs/scenarios/thruster-failure.md)
+HALT_STEP_REACH = 0.5
 HALT_MAX_STAGGER = 0.08  # m: a stand begins only with the feet this close to side by side (along the heading)
 HALT_FORCE_REGULARIZATION = 1e-1  # standing, the QP's weight on the feet's forces (1e-4 walking), N^-2: see _halt_refs
 SPEED_BIAS_FLOOR = 0.05  # m/s: the speed integral's bound at a zero command (WalkerConfig.speed_bias_fraction)
