@@ -407,6 +407,30 @@ def test_on_the_legs_alone_after_a_fan_failure_the_robot_walks_on(fan, fail_time
     assert 0.1 < np.mean(log.v[log.t > duration - 2.0, 0]) < 0.2
 
 
+def test_on_the_legs_after_a_fan_failure_the_feet_lift_unloaded(monkeypatch):
+    """The left fan at 3.5 s, on the legs (fell 1.0 s after the failure in session 10): in the legs-only gait's 0.03 s
+    double supports the leaving foot's load could not move through its ankle spring, it lifted carrying 17 N (median),
+    was dragged along the ground, and the feet's opposed forces twisted the body. With the reaction's 0.05 s
+    (MuJoCo's state: no fall, and the median load on a foot as it lifts, after the survivor has wound down, under 5 N)."""
+    from harpy_wbc.locomotion import walker as walker_module
+
+    liftoffs = []
+    original = walker_module.Walker._liftoff
+
+    def liftoff(self, t, state, side):
+        liftoffs.append((t, 0 if side == "left" else 1))
+        original(self, t, state, side)
+
+    monkeypatch.setattr(walker_module.Walker, "_liftoff", liftoff)
+    fail_time = 3.5
+    r = scenarios.run("thruster-failure", {"fail": "left", "fail_time": fail_time, "reaction": "legs"}, duration=6.5)
+    m, log = r.metrics, r.log
+    assert m["limit_violations"] == 0
+    assert not m["fell"], m
+    loads = [log.foot_force[np.searchsorted(log.t, t), i, 2] for t, i in liftoffs if t > fail_time + 0.35]
+    assert len(loads) >= 8 and np.median(loads) < 5.0, loads
+
+
 def test_on_the_legs_alone_after_a_fan_failure_the_heading_gives_way_to_the_torsos_yaw():
     """The left fan at 2.53125 s, on the legs (fell 3.9 s after the failure with the heading held: the torso's yaw
     swung to 43 deg). At each touchdown the walk's heading now moves half-way to the torso's yaw (MuJoCo's state: no

@@ -41,6 +41,12 @@ LEGS_ONLY_GAIT = {"swing_time": 0.22, "double_support_time": 0.03, "step_width":
 # (docs/scenarios/thruster-failure.md)
 YAW_RATE_GAIN = 3.0  # 1/s
 AFTER_FAN_FAILURE = {"yaw_rate_gain": YAW_RATE_GAIN}
+# walking on the legs after a fan failure, the double supports last 0.05 s, not the legs-only gait's 0.03: in 0.03 s
+# the leaving foot's load (26 N median, measured) cannot move through its ankle spring, the foot lifts loaded, is
+# dragged at the friction limit, and the feet's opposed forward forces twist the body (22 deg in 0.2 s traced).
+# Measured: 125 of 126 and 84 of 84 held out survive, against 113 and 75. Stepping in place, pushed, the legs alone
+# recover less with it (0.5 N s in 5 of 8 cases, against 8 of 8), so the push's baseline keeps 0.03
+LEGS_REACTION_DOUBLE_SUPPORT = 0.05  # s
 
 
 class StandPhaseGovernor:
@@ -291,7 +297,8 @@ def build_failure(params: dict, seed: int) -> ScenarioSetup:
                   "fan_ramp_down": params["other_fan_ramp_s"]}
     else:
         # ... and lets its heading follow half of the torso's yaw at each touchdown (Walker._follow_yaw)
-        after = {**LEGS_ONLY_GAIT, **AFTER_FAN_FAILURE, "speed": 0.5 * params["speed"], "heading_follow": 0.5}
+        after = {**LEGS_ONLY_GAIT, "double_support_time": LEGS_REACTION_DOUBLE_SUPPORT, **AFTER_FAN_FAILURE,
+                 "speed": 0.5 * params["speed"], "heading_follow": 0.5}
         walker = {"speed": params["speed"], "on_fan_failure": after, "fan_ramp_down": params["other_fan_ramp_s"]}
     return walking_setup(params, seed, walker=walker, fail=(side, params["fail_time"]), extra=extra)
 
