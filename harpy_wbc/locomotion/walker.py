@@ -42,7 +42,7 @@ Each tick :class:`Walker` turns the measured state into :class:`~harpy_wbc.wbc.p
 * **Yaw without fans** (``yaw_rate_gain``). The centroidal yaw momentum changes by
   :math:`\tau_z = (p - c)_x f_y - (p - c)_y f_x`; on one point foot the pendulum's force :math:`f = m\omega^2 (c - p)`
   is parallel to :math:`c - p`, so :math:`\tau_z = 0`: without fans only a double support (the feet's forces across
-  their 0.2 m) turns the body, and the legs-only gait's lasts 30 ms. There the QP's orientation PD (150 1/s^2 on
+  their 0.2 m) turns the body, and the legs-only gait's lasts 30 ms (50 ms after a fan failure). There the QP's orientation PD (150 1/s^2 on
   the yaw error) asks for the whole correction at once. With ``yaw_rate_gain`` :math:`K` the QP is asked for a yaw
   rate instead, :math:`\omega_{z,ref} = -K\,(\psi - \psi_{heading})`, with no yaw stiffness (the reference's yaw
   is the measured one), approached at the QP's damping (25 1/s). Measured stepping in place on the legs

@@ -42,10 +42,11 @@ LEGS_ONLY_GAIT = {"swing_time": 0.22, "double_support_time": 0.03, "step_width":
 YAW_RATE_GAIN = 3.0  # 1/s
 AFTER_FAN_FAILURE = {"yaw_rate_gain": YAW_RATE_GAIN}
 # walking on the legs after a fan failure, the double supports last 0.05 s, not the legs-only gait's 0.03: in 0.03 s
-# the leaving foot's load (26 N median, measured) cannot move through its ankle spring, the foot lifts loaded, is
+# the leaving foot's load cannot move through its ankle spring (17 N at lift-off, median, measured), the foot is
 # dragged at the friction limit, and the feet's opposed forward forces twist the body (22 deg in 0.2 s traced).
-# Measured: 125 of 126 and 84 of 84 held out survive, against 113 and 75. Stepping in place, pushed, the legs alone
-# recover less with it (0.5 N s in 5 of 8 cases, against 8 of 8), so the push's baseline keeps 0.03
+# Measured at 0.3 m/s: 125 of 126, and 168 of 168 on held-out times, survive, against 113 and 154. Stepping in
+# place, pushed, the legs alone recover less with it (0.5 N s in 5 of 8 cases, against 8 of 8), so the push's
+# baseline keeps 0.03 (benchmarks/liftoff_load.py, docs/scenarios/thruster-failure.md)
 LEGS_REACTION_DOUBLE_SUPPORT = 0.05  # s
 
 
