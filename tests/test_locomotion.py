@@ -78,6 +78,33 @@ def test_the_uphill_push_keeps_the_feet_inside_the_pyramid_and_the_gimbals_insid
     assert push == pytest.approx(math.tan(0.5) * lift)  # exactly at the gimbals' stop without the margin
 
 
+def test_walker_rejects_a_roll_out_of_range():
+    with pytest.raises(ParameterError, match="max_roll"):
+        WalkerConfig(max_roll=0.8)
+    with pytest.raises(ParameterError, match="roll_gain"):
+        WalkerConfig(roll_gain=-0.1)
+
+
+@pytest.mark.parametrize("roll_gain", [0.3, 0.0])
+def test_with_the_fans_a_sideways_push_is_caught_by_rolling_the_thrust(roll_gain):
+    """A 3 N s push to the left while stepping in place, which the fans could not help with before session 11 (their
+    gimbals only pitch): the torso now rolls against the lateral velocity and tilts the thrust with it (MuJoCo's
+    state: recovered, no command over its limits, and in the half second after the push the torso rolled more than
+    5 deg the way that tilts the thrust to the right). With ``roll_gain`` 0 the same push is not recovered."""
+    scenario = scenarios.get_scenario("push")
+    params = scenario.resolve({"impulse_ns": 3.0, "direction_deg": 90.0, "push_time": 3.0})
+    setup = scenario.build(params, 0)
+    setup.controller.walker.cfg.roll_gain = roll_gain
+    m, log = (lambda r: (r.metrics, r.log))(run_setup(setup, "push", params, 7.0, 0))
+    assert m["limit_violations"] == 0
+    if roll_gain == 0.0:
+        assert not m["recovered"], m
+        return
+    assert m["recovered"], m
+    after = (log.t > 3.0) & (log.t < 3.5)
+    assert np.max(log.imu_true_rpy[after, 0]) > np.radians(5.0)  # a positive roll tilts the thrust toward -y
+
+
 def test_walker_rejects_a_push_without_friction():
     with pytest.raises(ParameterError, match="push_margin"):
         WalkerConfig(push_margin=0.1)
@@ -264,6 +291,37 @@ def test_the_disturbance_observer_does_not_learn_an_impulse():
     state.update(robot.q_neutral, v)
     walker._observe(0.004, state, thrust)
     assert walker.disturbance[0] == pytest.approx(1.0 * 0.002 / 0.3, rel=0.05)
+
+
+def test_the_rolled_thrusts_sideways_effect_is_the_forward_pushs_turned_a_quarter():
+    """The torso rolled by rho tilts the collective T sideways, F_y = -T sin(rho) at the fans' height: its feed-forward
+    on the CoM must be what the LIP gives a forward push of that size (the pivot moves by the fans' height too),
+    turned to y, and the torso's reference must tilt its z axis toward -y for a positive lateral velocity."""
+    from harpy_wbc.locomotion.walker import Walker
+    from harpy_wbc.model.robot import load_harpy
+    from harpy_wbc.wbc.problem import References
+    from harpy_wbc.wbc.state import RobotState
+
+    robot = load_harpy()
+    state = RobotState(robot, native=False)
+    v = np.zeros(robot.model.nv)
+    v[1] = 0.5  # m/s to the left
+    state.update(robot.q_neutral, v)
+    walker = Walker(robot, WalkerConfig(roll_gain=0.3, max_roll=0.3))
+    walker._setup(state)
+    f = 7.0  # N per fan
+    refs = References(com=np.zeros(3), com_acceleration=np.zeros(3), base_rotation=np.eye(3),
+                      thrust_ref=np.array([[0.0, f], [0.0, f]]))
+    walker._roll_thrust_refs(refs, state)
+    rho = 0.3 * 0.5
+    lip, c, p = walker.lip, [0.0, 0.0], [0.0, 0.0]
+    forward = lip.acceleration(c, p, f, f, 2 * f * np.sin(rho))[0] - lip.acceleration(c, p, f, f)[0]
+    np.testing.assert_allclose(refs.com_acceleration, [0.0, -forward, 0.0], atol=1e-12)
+    np.testing.assert_allclose(refs.base_rotation[:, 2], [0.0, -np.sin(rho), np.cos(rho)], atol=1e-12)
+    without_lift = References(com=np.zeros(3), com_acceleration=np.zeros(3), base_rotation=np.eye(3),
+                              thrust_ref=np.zeros((2, 2)))
+    walker._roll_thrust_refs(without_lift, state)
+    np.testing.assert_array_equal(without_lift.base_rotation, np.eye(3))  # no lift, no roll
 
 
 def test_lunar_walk_feels_a_sixth_of_gravity():

@@ -50,6 +50,14 @@ Each tick :class:`Walker` turns the measured state into :class:`~harpy_wbc.wbc.p
   lateral forces act on staggered feet too), but into a larger one in 6 of 21 with the PD and 1 of 21 with
   :math:`K = 3` 1/s; the yaw rate is 0.47 rad/s rms instead of 0.61 and the momentum 0.038 N m s instead of
   0.047, while the yaw's range grows from 20 to 26 deg (no stiffness holds it).
+* **Lateral thrust from the torso's roll** (``roll_gain``, ``max_roll``). The gimbals tilt the thrust only about the
+  pitch axis, so sideways the fans give no force and a push is caught by the feet alone, at their friction limit.
+  With the fans lifting, the torso's reference rolls against the lateral velocity,
+  :math:`\rho = \mathrm{clip}(K v_y, \pm\rho_{max})`, which tilts the collective :math:`T` by as much:
+  :math:`F_y = -T \sin\rho` at the fans' height :math:`h` above the CoM, whose effect on the pendulum,
+  :math:`F_y (1 + h/z_c)/m`, goes to the QP's CoM feed-forward (the MPC does not plan it; the disturbance observer
+  learns what lasts). Measured (``benchmarks/push_ratio.py``): the fans recover 3 N s in 7 of 8 directions and
+  phases and 4 N s in 6 of 8, against 4 and 4; walking, the torso rolls at most 2.3-2.8 deg.
 * **Friction in the plan** (``plan_friction`` :math:`\mu`): the pendulum's foot force leans
   :math:`F_x / F_z = (c - p')/z_c - \tan\phi` from the vertical (heading frame, :math:`p'` the effective pivot). On
   ground rising at :math:`\theta` along the heading, the friction cone about its normal allows
@@ -191,6 +199,8 @@ class WalkerConfig:
     hold_gimbals_on_failure: bool = True  # after a fan fails, stepping: the QP may not tilt the gimbals further
     yaw_rate_gain: float | None = None  # 1/s: stepping, ask the QP for the yaw rate -gain x yaw error (module doc); None: PD
     heading_follow: float = 0.0  # at each touchdown the heading moves this share of the way to the torso's yaw (module doc)
+    roll_gain: float = 0.3  # rad per m/s: with the fans lifting, the torso rolls against the lateral velocity (module doc)
+    max_roll: float = 0.3  # rad, ... at most this far
     step_width: float | None = 0.1  # m, the feet's nominal lateral offset from the CoM; None: the stance's half-width
     double_support_gain: float = 15.0  # 1/s: in double support the CoM accelerates toward the commanded speed
     speed_integral_gain: float = 0.5  # 1/s: the speed handed to the MPC integrates the speed error
@@ -211,6 +221,10 @@ class WalkerConfig:
             raise ParameterError(f"speed_bias_fraction must be a number >= 0, got {self.speed_bias_fraction!r}")
         if not (isinstance(self.heading_follow, (int, float)) and 0 <= self.heading_follow <= 1):
             raise ParameterError(f"heading_follow must be a share in [0, 1], got {self.heading_follow!r}")
+        if not (isinstance(self.roll_gain, (int, float)) and 0 <= self.roll_gain < math.inf):
+            raise ParameterError(f"roll_gain must be a number >= 0 rad per m/s, got {self.roll_gain!r}")
+        if not (isinstance(self.max_roll, (int, float)) and 0 <= self.max_roll <= 0.5):
+            raise ParameterError(f"max_roll must be in [0, 0.5] rad, got {self.max_roll!r}")
         if not (math.isfinite(self.speed) and abs(self.speed) <= 2.0):
             raise ParameterError(f"walking speed must be within +/-2 m/s, got {self.speed!r}")
         if self.first_stance not in SIDES:
@@ -696,8 +710,29 @@ class Walker:
                                      for side in SIDES}
         if c.yaw_rate_gain is not None:
             self._yaw_rate_refs(refs, state)
+        if c.roll_gain > 0 and self._failure_time is None:
+            self._roll_thrust_refs(refs, state)
         self.log = {"phase": 1.0 if self.phase == "swing" else 2.0}
         return refs
+
+    def _roll_thrust_refs(self, refs: References, state: RobotState) -> None:
+        """Tilt the fans' thrust against the lateral velocity by rolling the torso (the gimbals only pitch): the
+        torso's reference rolls by ``rho = clip(roll_gain v_y, +/-max_roll)`` (heading frame; a positive roll about
+        the heading's x axis tilts the thrust toward -y), and the CoM's feed-forward gets the lateral force's effect,
+        ``-T sin(rho) (1 + h / z_c) / m`` (the force at the fans' height ``h`` above the CoM moves the pendulum's
+        pivot too, as the forward push does). Nothing without lift (``T`` the plan's collective, N)."""
+        if refs.thrust_ref is None:
+            return
+        lift = float(np.sum(np.asarray(refs.thrust_ref, dtype=float)[:, 1]))
+        if lift < 1.0:
+            return
+        c, lip = self.cfg, self.lip
+        lateral = float(self._to_heading(state.com_velocity[:2])[1])
+        rho = min(max(c.roll_gain * lateral, -c.max_roll), c.max_roll)
+        cos, sin = math.cos(rho), math.sin(rho)
+        refs.base_rotation = refs.base_rotation @ np.array([[1.0, 0.0, 0.0], [0.0, cos, -sin], [0.0, sin, cos]])
+        accel = -lift * sin * (1.0 + lip.fan_height / lip.z_c) / lip.mass
+        refs.com_acceleration = refs.com_acceleration + np.append(self._to_world([0.0, accel]), 0.0)
 
     def _set_heading(self, heading: float) -> None:
         """The walk's heading (rad, world yaw): its frame and the torso's level reference."""
