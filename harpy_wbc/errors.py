@@ -6,6 +6,14 @@ the bad value and, where there is one, the allowed range.
 
 from __future__ import annotations
 
+import math
+
+
+def is_nonnegative_number(x) -> bool:
+    """A finite number >= 0 (a load in N, a weight, a gain), not a string, NaN or None: the check behind many
+    :class:`ParameterError` messages."""
+    return isinstance(x, (int, float)) and math.isfinite(x) and x >= 0
+
 
 class HarpyError(Exception):
     """Base class of every error harpy_wbc raises on purpose."""

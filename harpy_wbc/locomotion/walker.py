@@ -101,7 +101,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from harpy_wbc.errors import ParameterError
+from harpy_wbc.errors import ParameterError, is_nonnegative_number
 from harpy_wbc.gait.swing import SwingTrajectory
 from harpy_wbc.kinematics.leg import SIDES
 from harpy_wbc.model.robot import HarpyModel
@@ -217,11 +217,11 @@ class WalkerConfig:
         for name in ("swing_time", "double_support_time", "ramp_time", "mpc_period"):
             if not getattr(self, name) > 0:
                 raise ParameterError(f"walker {name} must be > 0 s, got {getattr(self, name)!r}")
-        if not (isinstance(self.speed_bias_fraction, (int, float)) and 0 <= self.speed_bias_fraction < math.inf):
+        if not is_nonnegative_number(self.speed_bias_fraction):
             raise ParameterError(f"speed_bias_fraction must be a number >= 0, got {self.speed_bias_fraction!r}")
         if not (isinstance(self.heading_follow, (int, float)) and 0 <= self.heading_follow <= 1):
             raise ParameterError(f"heading_follow must be a share in [0, 1], got {self.heading_follow!r}")
-        if not (isinstance(self.roll_gain, (int, float)) and 0 <= self.roll_gain < math.inf):
+        if not is_nonnegative_number(self.roll_gain):
             raise ParameterError(f"roll_gain must be a number >= 0 rad per m/s, got {self.roll_gain!r}")
         if not (isinstance(self.max_roll, (int, float)) and 0 <= self.max_roll <= 0.5):
             raise ParameterError(f"max_roll must be in [0, 0.5] rad, got {self.max_roll!r}")

@@ -46,7 +46,7 @@ import numpy as np
 import pinocchio as pin
 
 from harpy_wbc import native as native_tick
-from harpy_wbc.errors import ParameterError
+from harpy_wbc.errors import ParameterError, is_nonnegative_number
 from harpy_wbc.kinematics.leg import SIDES
 from harpy_wbc.model.robot import ACTUATED_JOINTS, SPRING_JOINTS, HarpyModel
 from harpy_wbc.wbc.state import RobotState
@@ -57,11 +57,6 @@ SPRING_STOP_TOLERANCE = 1e-3  # m
 # a contact weight below this is a foot out of contact: a ramp's last tick in floating point (1e-13) otherwise leaves
 # an active foot held to 2e-11 N, which made DAQP find the QP infeasible (walking in place: 10 ticks in 10 000)
 MIN_CONTACT_WEIGHT = 1e-6
-
-
-def _is_nonnegative_number(x) -> bool:
-    """A finite number >= 0 (a load in N, a weight), not a string, NaN or None."""
-    return isinstance(x, (int, float)) and math.isfinite(x) and x >= 0
 
 
 def inscribed_friction(friction: float, margin: float) -> float:
@@ -470,10 +465,10 @@ class WbcBuilder:
             self._constant_cost()
         if refs.spring_load is not None:  # before either build path reads them
             for side, load in refs.spring_load.items():
-                if side not in SIDES or not _is_nonnegative_number(load):
+                if side not in SIDES or not is_nonnegative_number(load):
                     raise ParameterError(f"References.spring_load needs left/right loads >= 0 N, got {side!r}: {load!r}")
         f_reg = refs.force_regularization
-        if f_reg is not None and not _is_nonnegative_number(f_reg):
+        if f_reg is not None and not is_nonnegative_number(f_reg):
             raise ParameterError(f"References.force_regularization must be a weight >= 0, got {f_reg!r}")
         if s.native is not None and self.native is not False:
             return self._build_native(s, refs)
