@@ -34,23 +34,15 @@ LOADED_N = 10.0
 
 def _run(job):
     label, name, params, duration, start, double_support = job
-    import harpy_wbc.locomotion.walker as walker
     from harpy_wbc.scenarios import locomotion
 
     if double_support is not None:
         locomotion.LEGS_REACTION_DOUBLE_SUPPORT = double_support
-    liftoffs = []
-    original = walker.Walker._liftoff
-
-    def liftoff(self, t, state, side):
-        liftoffs.append((t, 0 if side == "left" else 1))
-        original(self, t, state, side)
-
-    walker.Walker._liftoff = liftoff
     result = scenarios.run(name, params, duration=duration)
     log = result.log
     loads, dragged = [], []
-    for t, i in liftoffs:
+    for t, side in result.setup.controller.walker.liftoffs:
+        i = 0 if side == "left" else 1
         k = int(np.searchsorted(log.t, t))
         if t < start or k >= len(log.t):
             continue
@@ -65,7 +57,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--workers", type=int, default=2)
     args = parser.parse_args()
-    with ProcessPoolExecutor(args.workers, max_tasks_per_child=1) as pool:  # each run patches its own process
+    with ProcessPoolExecutor(args.workers, max_tasks_per_child=1) as pool:  # each run sets the reaction's double support in its own process
         results = list(pool.map(_run, RUNS))
     print("| run | liftoffs | load at liftoff: median, largest (N) | above 10 N | largest drag after it (N) | fell |")
     print("|---|---|---|---|---|---|")

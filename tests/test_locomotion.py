@@ -472,24 +472,16 @@ def test_on_the_legs_after_a_fan_failure_the_feet_lift_less_loaded(monkeypatch):
     double supports the leaving foot's load cannot move through its ankle spring, and it lifts loaded and is dragged.
     The reaction's 0.05 s double supports (MuJoCo's state: no fall, and the median load on a foot as it lifts, after
     the survivor has wound down, under 0.6 of what it is with 0.03 s; measured 11 N against 25 N)."""
-    from harpy_wbc.locomotion import walker as walker_module
     from harpy_wbc.scenarios import locomotion
 
     fail_time = 3.5
-    original = walker_module.Walker._liftoff
     medians = {}
     for double_support in (0.03, locomotion.LEGS_REACTION_DOUBLE_SUPPORT):
-        liftoffs = []
-
-        def liftoff(self, t, state, side, liftoffs=liftoffs):
-            liftoffs.append((t, 0 if side == "left" else 1))
-            original(self, t, state, side)
-
-        monkeypatch.setattr(walker_module.Walker, "_liftoff", liftoff)
         monkeypatch.setattr(locomotion, "LEGS_REACTION_DOUBLE_SUPPORT", double_support)
         r = scenarios.run("thruster-failure", {"fail": "left", "fail_time": fail_time, "reaction": "legs"}, duration=6.5)
         m, log = r.metrics, r.log
-        loads = [log.foot_force[np.searchsorted(log.t, t), i, 2] for t, i in liftoffs if t > fail_time + 0.35]
+        loads = [log.foot_force[np.searchsorted(log.t, t), 0 if side == "left" else 1, 2]
+                 for t, side in r.setup.controller.walker.liftoffs if t > fail_time + 0.35]
         medians[double_support] = float(np.median(loads)) if loads else np.inf
     assert m["limit_violations"] == 0
     assert not m["fell"], m  # (the last run: the reaction's own)

@@ -281,6 +281,7 @@ class Walker:
         self._failure_time: float | None = None  # when a fan failure was found (s)
         self._failure_thrust: float | None = None  # the fans' thrust then (N), where the other fan's ramp starts
         self.touchdowns: list[dict] = []  # per touchdown: time, side, planned and actual foot position (m)
+        self.liftoffs: list[tuple[float, str]] = []  # per lift-off: time (s), side
         self.late_touchdowns = 0
         self.log: dict = {}
 
@@ -536,6 +537,7 @@ class Walker:
 
     def _liftoff(self, t: float, state: RobotState, side: str) -> None:
         c = self.cfg
+        self.liftoffs.append((t, side))
         start = state.foot[f"{side}_foot"]["position"].copy()
         self._update_step_target(t, state, t + c.swing_time)  # (self.swing is still the last swing's)
         self.swing = SwingTrajectory(start, self._landing_point(start[:2] if self.plan is None else None), c.step_height,
