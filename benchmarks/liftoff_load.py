@@ -37,7 +37,7 @@ def _run(job):
     from harpy_wbc.scenarios import locomotion
 
     if double_support is not None:
-        locomotion.LEGS_REACTION_DOUBLE_SUPPORT = double_support
+        locomotion.LEGS_WALKING_DOUBLE_SUPPORT = double_support
     result = scenarios.run(name, params, duration=duration)
     log = result.log
     loads, dragged = [], []

@@ -57,7 +57,11 @@ Each tick :class:`Walker` turns the measured state into :class:`~harpy_wbc.wbc.p
   :math:`F_y = -T \sin\rho` at the fans' height :math:`h` above the CoM, whose effect on the pendulum,
   :math:`F_y (1 + h/z_c)/m`, goes to the QP's CoM feed-forward (the MPC does not plan it; the disturbance observer
   learns what lasts). Measured (``benchmarks/push_ratio.py``): the fans recover 3 N s in 7 of 8 directions and
-  phases and 4 N s in 6 of 8, against 4 and 4; walking, the torso rolls at most 2.3-2.8 deg.
+  phases and 4 N s in 6 of 8, against 4 and 4; walking, the torso rolls at most 2.3-2.8 deg. At a fan failure the
+  roll found then eases back to level over ``roll_release_time`` (0.3 s) instead of at once: a failure at 0 or 0.5 m/s
+  stands in 167 of 168 cases, against 166 (``benchmarks/thruster_failure_sweep.py``).
+* **A gentle start** (``start_acceleration``). From ``start_time`` the speed command can rise at a bounded rate; the
+  legs alone need it (``harpy_wbc.scenarios.locomotion.LEGS_START_ACCELERATION``).
 * **Friction in the plan** (``plan_friction`` :math:`\mu`): the pendulum's foot force leans
   :math:`F_x / F_z = (c - p')/z_c - \tan\phi` from the vertical (heading frame, :math:`p'` the effective pivot). On
   ground rising at :math:`\theta` along the heading, the friction cone about its normal allows
@@ -173,6 +177,7 @@ class WalkerConfig:
     speed: float = 0.0  # m/s along the heading
     heading: float = 0.0  # rad, world yaw of the walk and of the torso
     start_time: float = 0.5  # s, stand before
+    start_acceleration: float | None = None  # m/s^2: from start_time the speed command rises at this rate (None: at once)
     swing_time: float = 0.25  # s
     double_support_time: float = 0.05  # s
     ramp_time: float = 0.04  # s, contact weight 0 -> 1 after touchdown
@@ -201,6 +206,7 @@ class WalkerConfig:
     heading_follow: float = 0.0  # at each touchdown the heading moves this share of the way to the torso's yaw (module doc)
     roll_gain: float = 0.3  # rad per m/s: with the fans lifting, the torso rolls against the lateral velocity (module doc)
     max_roll: float = 0.3  # rad, ... at most this far
+    roll_release_time: float = 0.3  # s: after a fan failure the roll eases back to level over this (0: at once)
     step_width: float | None = 0.1  # m, the feet's nominal lateral offset from the CoM; None: the stance's half-width
     double_support_gain: float = 15.0  # 1/s: in double support the CoM accelerates toward the commanded speed
     speed_integral_gain: float = 0.5  # 1/s: the speed handed to the MPC integrates the speed error
@@ -225,6 +231,11 @@ class WalkerConfig:
             raise ParameterError(f"roll_gain must be a number >= 0 rad per m/s, got {self.roll_gain!r}")
         if not (isinstance(self.max_roll, (int, float)) and 0 <= self.max_roll <= 0.5):
             raise ParameterError(f"max_roll must be in [0, 0.5] rad, got {self.max_roll!r}")
+        if self.start_acceleration is not None and not (is_nonnegative_number(self.start_acceleration)
+                                                         and self.start_acceleration > 0):
+            raise ParameterError(f"start_acceleration must be None or > 0 m/s^2, got {self.start_acceleration!r}")
+        if not is_nonnegative_number(self.roll_release_time):
+            raise ParameterError(f"roll_release_time must be a number >= 0 s, got {self.roll_release_time!r}")
         if not (math.isfinite(self.speed) and abs(self.speed) <= 2.0):
             raise ParameterError(f"walking speed must be within +/-2 m/s, got {self.speed!r}")
         if self.first_stance not in SIDES:
@@ -280,6 +291,9 @@ class Walker:
         self.halt_time: float | None = None  # s, when the robot stood (``halt``: the first touchdown that can stand)
         self._failure_time: float | None = None  # when a fan failure was found (s)
         self._failure_thrust: float | None = None  # the fans' thrust then (N), where the other fan's ramp starts
+        self.speed_command = 0.0  # m/s along the heading: ``speed``, reached at ``start_acceleration`` from the start
+        self.roll = 0.0  # rad, the torso's roll reference of the last tick (``roll_gain``; heading frame)
+        self._failure_roll = 0.0  # rad, ... when the fan failure was found (eased back to level from there)
         self.touchdowns: list[dict] = []  # per touchdown: time, side, planned and actual foot position (m)
         self.liftoffs: list[tuple[float, str]] = []  # per lift-off: time (s), side
         self.late_touchdowns = 0
@@ -336,7 +350,7 @@ class Walker:
             t_remaining = max(self.touchdown_time + c.double_support_time + c.swing_time - t, 0.02)
         s = np.concatenate([self._to_heading(state.com[:2]), self._to_heading(state.com_velocity[:2])])
         plan = self.mpc.solve(s, self._to_heading(stance_foot) - self.pivot_lag, self.stance, t_remaining,
-                              velocity_ref=(c.speed + self.speed_bias, 0.0), thrust_now=thrust_now, lane=self.lane,
+                              velocity_ref=(self.speed_command + self.speed_bias, 0.0), thrust_now=thrust_now, lane=self.lane,
                               disturbance=self.disturbance, reach_shift=float(self.pivot_lag[0]),
                               lean_window=self.lean_window(state))
         plan.footholds = plan.footholds + self.pivot_lag  # the feet land ahead of the pivots planned
@@ -397,6 +411,7 @@ class Walker:
         self.mpc.reset()
         self._next_mpc = -math.inf
         self._failure_time = self._last_t
+        self._failure_roll = self.roll
 
     def _stand_frame(self, state: RobotState) -> tuple:
         """The feet's, the CoM's and its velocity's horizontal coordinates in the heading frame (m, m/s)."""
@@ -626,12 +641,15 @@ class Walker:
         if any(failed[j] and self.mpc.fan_max[j] > 0 for j in range(2)):  # a fan died: plan without it, now
             self._on_fan_failure(failed)
         thrust_now = np.maximum(thrust_now - 0.5 * c.relief_thrust, 0.0)  # the plan's share of what the fans make
+        self.speed_command = c.speed
+        if c.start_acceleration is not None:
+            self.speed_command = math.copysign(min(abs(c.speed), c.start_acceleration * (t - c.start_time)), c.speed)
         if c.push_margin is not None:
             self._update_push(t, state)
         self._observe(t, state, thrust_now)
         if self._last_t is not None and c.speed_integral_gain > 0:
-            error = c.speed - float(self._to_heading(state.com_velocity[:2])[0])
-            bound = min(c.max_speed_bias, SPEED_BIAS_FLOOR + c.speed_bias_fraction * abs(c.speed))
+            error = self.speed_command - float(self._to_heading(state.com_velocity[:2])[0])
+            bound = min(c.max_speed_bias, SPEED_BIAS_FLOOR + c.speed_bias_fraction * abs(self.speed_command))
             bias = self.speed_bias + c.speed_integral_gain * error * (t - self._last_t)
             if abs(bias) > bound and abs(bias) > abs(self.speed_bias):  # may not grow past the bound
                 bias = math.copysign(max(bound, abs(self.speed_bias)), bias)
@@ -689,7 +707,7 @@ class Walker:
         except ParameterError:
             accel_h = np.zeros(2)
         if self.phase == "double":  # two feet: the centre of pressure can move between them, so the speed is servoed
-            accel_h = accel_h + np.array([c.double_support_gain * (c.speed - self._to_heading(state.com_velocity[:2])[0]), 0.0])
+            accel_h = accel_h + np.array([c.double_support_gain * (self.speed_command - self._to_heading(state.com_velocity[:2])[0]), 0.0])
         accel = self._to_world(accel_h)
         com = np.array([state.com[0], state.com[1], z_ref])
         com_velocity = np.array([state.com_velocity[0], state.com_velocity[1], 0.0])
@@ -712,25 +730,32 @@ class Walker:
                                      for side in SIDES}
         if c.yaw_rate_gain is not None:
             self._yaw_rate_refs(refs, state)
-        if c.roll_gain > 0 and self._failure_time is None:
-            self._roll_thrust_refs(refs, state)
+        if c.roll_gain > 0:
+            self._roll_thrust_refs(refs, state, t)
         self.log = {"phase": 1.0 if self.phase == "swing" else 2.0}
         return refs
 
-    def _roll_thrust_refs(self, refs: References, state: RobotState) -> None:
+    def _roll_thrust_refs(self, refs: References, state: RobotState, t: float) -> None:
         """Tilt the fans' thrust against the lateral velocity by rolling the torso (the gimbals only pitch): the
         torso's reference rolls by ``rho = clip(roll_gain v_y, +/-max_roll)`` (heading frame; a positive roll about
         the heading's x axis tilts the thrust toward -y), and the CoM's feed-forward gets the lateral force's effect,
         ``-T sin(rho) (1 + h / z_c) / m`` (the force at the fans' height ``h`` above the CoM moves the pendulum's
-        pivot too, as the forward push does). Nothing without lift (``T`` the plan's collective, N)."""
-        if refs.thrust_ref is None:
-            return
-        lift = float(np.sum(np.asarray(refs.thrust_ref, dtype=float)[:, 1]))
-        if lift < 1.0:
-            return
+        pivot too, as the forward push does). No roll without lift (``T`` the plan's collective, N). After a fan
+        failure the roll found then eases linearly back to level over ``roll_release_time`` (s); once the robot
+        stands (:meth:`_halt_refs`) its reference is level."""
         c, lip = self.cfg, self.lip
-        lateral = float(self._to_heading(state.com_velocity[:2])[1])
-        rho = min(max(c.roll_gain * lateral, -c.max_roll), c.max_roll)
+        lift = 0.0 if refs.thrust_ref is None else float(np.sum(np.asarray(refs.thrust_ref, dtype=float)[:, 1]))
+        if self._failure_time is not None:
+            left = 1.0 - (t - self._failure_time) / c.roll_release_time if c.roll_release_time > 0 else 0.0
+            rho = self._failure_roll * min(max(left, 0.0), 1.0)
+        elif lift >= 1.0:
+            lateral = float(self._to_heading(state.com_velocity[:2])[1])
+            rho = min(max(c.roll_gain * lateral, -c.max_roll), c.max_roll)
+        else:
+            rho = 0.0
+        self.roll = rho
+        if rho == 0.0:
+            return
         cos, sin = math.cos(rho), math.sin(rho)
         refs.base_rotation = refs.base_rotation @ np.array([[1.0, 0.0, 0.0], [0.0, cos, -sin], [0.0, sin, cos]])
         accel = -lift * sin * (1.0 + lip.fan_height / lip.z_c) / lip.mass

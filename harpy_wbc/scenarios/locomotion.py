@@ -41,13 +41,17 @@ LEGS_ONLY_GAIT = {"swing_time": 0.22, "double_support_time": 0.03, "step_width":
 # (docs/scenarios/thruster-failure.md)
 YAW_RATE_GAIN = 3.0  # 1/s
 AFTER_FAN_FAILURE = {"yaw_rate_gain": YAW_RATE_GAIN}
-# walking on the legs after a fan failure, the double supports last 0.05 s, not the legs-only gait's 0.03: in 0.03 s
-# the leaving foot's load cannot move through its ankle spring (17 N at lift-off, median, measured), the foot is
-# dragged at the friction limit, and the feet's opposed forward forces twist the body (22 deg in 0.2 s traced).
-# Measured at 0.3 m/s: 125 of 126, and 168 of 168 on held-out times, survive, against 113 and 154. Stepping in
-# place, pushed, the legs alone recover less with it (0.5 N s in 5 of 8 cases, against 8 of 8), so the push's
-# baseline keeps 0.03 (benchmarks/liftoff_load.py, docs/scenarios/thruster-failure.md)
-LEGS_REACTION_DOUBLE_SUPPORT = 0.05  # s
+# walking (not in place) on the legs, the double supports last 0.05 s, not the legs-only gait's 0.03: in 0.03 s the
+# leaving foot's load cannot move through its ankle spring (17 N at lift-off, median, after a fan failure), the foot
+# is dragged at the friction limit, and the feet's opposed forward forces twist the body (22 deg in 0.2 s traced).
+# After a fan failure at 0.3 m/s: 125 of 126, and 168 of 168 on held-out times, survive, against 113 and 154. Walking
+# from rest (20 s, with LEGS_START_ACCELERATION): 0.2-0.7 m/s walk, where 0.03 s fell from 0.3 m/s on. Stepping in
+# place the legs alone keep 0.03 s: pushed they recover more with it (0.5 N s in 8 of 8 cases, against 5 of 8), and
+# unpushed their feet slide 4 mm instead of 17 (benchmarks/liftoff_load.py, docs/scenarios/thruster-failure.md)
+LEGS_WALKING_DOUBLE_SUPPORT = 0.05  # s
+# ... and from rest the legs alone speed up at 0.5 m/s^2: with the whole command at once the first steps fell (1.3-2
+# s into the walk at 0.3-0.7 m/s with 0.05 s double supports; 0.25 m/s^2 walks too, measured, docs/scenarios/walk.md)
+LEGS_START_ACCELERATION = 0.5  # m/s^2
 
 
 class StandPhaseGovernor:
@@ -171,6 +175,8 @@ def build_walk(params: dict, seed: int) -> ScenarioSetup:
     share = walk_thrust_share(params["thrust_share"], params["speed"])
     walker = {"speed": params["speed"], "heading": heading, "com_lowering": lowering}
     # 0: the gait's own swing (the legs alone need their quicker one: with the fans' 0.25 s they fell within 5 s)
+    if not params["thrusters"] and params["speed"] != 0.0:  # the legs alone, walking: see LEGS_WALKING_DOUBLE_SUPPORT
+        walker.update(double_support_time=LEGS_WALKING_DOUBLE_SUPPORT, start_acceleration=LEGS_START_ACCELERATION)
     if params["swing_time"] > 0:
         if params["swing_time"] < 0.2:
             raise ParameterError(f"walk swing_time must be 0 (the gait's own) or within 0.2 .. 0.6 s, got {params['swing_time']!r}")
@@ -188,7 +194,7 @@ WALK = Scenario(
         Key("speed", 0.5, "commanded walking speed along the heading (m/s)", 0.0, 1.5),
         Key("heading_deg", 0.0, "direction of the walk and of the torso (deg, 0 = +x)", -180.0, 180.0),
         Key("swing_time", 0.0, "duration of a swing (s), 0.2 .. 0.6; 0: the gait's own, 0.25 s and a 0.05 s double "
-            "support with the fans, 0.22 s and 0.03 s on the legs alone", 0.0, 0.6),
+            "support with the fans, 0.22 s and 0.05 s on the legs alone (0.03 s in place)", 0.0, 0.6),
         Key("thrust_share", 0.3, "the MPC's fans may carry at most this fraction of the weight (at least "
             "0.2 + (speed - 0.7 m/s) / 3, at most 0.4 so: see thrust_share_used in the metrics)", 0.0, 0.9),
         Key("thrusters", True, "off: legs and capture point alone"),
@@ -298,7 +304,7 @@ def build_failure(params: dict, seed: int) -> ScenarioSetup:
                   "fan_ramp_down": params["other_fan_ramp_s"]}
     else:
         # ... and lets its heading follow half of the torso's yaw at each touchdown (Walker._follow_yaw)
-        after = {**LEGS_ONLY_GAIT, "double_support_time": LEGS_REACTION_DOUBLE_SUPPORT, **AFTER_FAN_FAILURE,
+        after = {**LEGS_ONLY_GAIT, "double_support_time": LEGS_WALKING_DOUBLE_SUPPORT, **AFTER_FAN_FAILURE,
                  "speed": 0.5 * params["speed"], "heading_follow": 0.5}
         walker = {"speed": params["speed"], "on_fan_failure": after, "fan_ramp_down": params["other_fan_ramp_s"]}
     return walking_setup(params, seed, walker=walker, fail=(side, params["fail_time"]), extra=extra)
