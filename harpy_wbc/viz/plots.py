@@ -61,6 +61,8 @@ def write_plots(result, directory: str | Path) -> list[Path]:
     for i, side in enumerate(("left", "right")):
         ax2.plot(t, log.thrust[:, i], color=COLORS[side], label=f"{side} fan")
     ax2.set_ylabel("thrust (N)")
+    # at least 0 .. 1 N: with the fans off the solver's 1e-12 N round-off would fill the panel
+    ax2.set_ylim(0.0, max(1.0, 1.05 * float(np.max(log.thrust, initial=0.0))))
     ax2.set_xlabel("time (s)")
     ax2.legend(loc="upper right", fontsize=8)
     ax2.grid(alpha=0.3)
