@@ -29,8 +29,8 @@ def test_walker_config_rejects_bad_values():
         WalkerConfig(speed_bias_fraction=-0.5)
     with pytest.raises(ParameterError, match="heading_follow"):
         WalkerConfig(heading_follow=1.5)
-    with pytest.raises(ParameterError, match="start_acceleration"):
-        WalkerConfig(start_acceleration=0.0)
+    with pytest.raises(ParameterError, match="speed_rate"):
+        WalkerConfig(speed_rate=0.0)
     with pytest.raises(ParameterError, match="roll_release_time"):
         WalkerConfig(roll_release_time=-0.1)
 
@@ -284,19 +284,19 @@ def test_the_legs_alone_walk_from_rest_with_longer_double_supports_and_a_gentle_
     assert m["thrust_energy_j"] == 0.0 and not m["fell"], m
     assert abs(np.mean(r.log.v[r.log.t > 3.0, 0]) - 0.5) <= 0.1
     monkeypatch.setattr(locomotion, "LEGS_WALKING_DOUBLE_SUPPORT", locomotion.LEGS_ONLY_GAIT["double_support_time"])
-    monkeypatch.setattr(locomotion, "LEGS_START_ACCELERATION", 1e3)
+    monkeypatch.setattr(locomotion, "LEGS_SPEED_RATE", 1e3)
     assert scenarios.run("walk", params, duration=6.0).metrics["fell"]
 
 
-def test_walker_speeds_up_at_its_start_acceleration():
-    """The speed command is 0 at ``start_time`` and rises at ``start_acceleration`` to ``speed`` (closed form, read
+def test_walker_speeds_up_at_its_speed_rate():
+    """The speed command is 0 at ``start_time`` and rises at ``speed_rate`` to ``speed`` (closed form, read
     from the walker while it walks on the legs alone)."""
     params = {"thrusters": False, "speed": 0.5}
     sc = scenarios.get_scenario("walk")
     setup = sc.build(sc.resolve(params), 0)
     walker, seen = setup.controller.walker, []
     run_setup(setup, "walk", sc.resolve(params), 2.0, 0, observer=lambda m, plant: seen.append((m.t, walker.speed_command)))
-    start, rate = walker.cfg.start_time, walker.cfg.start_acceleration
+    start, rate = walker.cfg.start_time, walker.cfg.speed_rate
     walking = [(t, v) for t, v in seen if t > start + 0.01]
     assert walking and all(abs(v - min(0.5, rate * (t - start))) < 0.01 for t, v in walking), walking[:5]
 

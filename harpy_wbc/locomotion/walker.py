@@ -60,8 +60,9 @@ Each tick :class:`Walker` turns the measured state into :class:`~harpy_wbc.wbc.p
   phases and 4 N s in 6 of 8, against 4 and 4; walking, the torso rolls at most 2.3-2.8 deg. At a fan failure the
   roll found then eases back to level over ``roll_release_time`` (0.3 s) instead of at once: a failure at 0 or 0.5 m/s
   stands in 167 of 168 cases, against 166 (``benchmarks/thruster_failure_sweep.py``).
-* **A gentle start** (``start_acceleration``). From ``start_time`` the speed command can rise at a bounded rate; the
-  legs alone need it (``harpy_wbc.scenarios.locomotion.LEGS_START_ACCELERATION``).
+* **A gentle start** (``speed_rate``). The speed command can follow ``speed`` at a bounded rate, from 0 at
+  ``start_time`` and after any change of ``speed``; the legs alone need it to start walking
+  (``harpy_wbc.scenarios.locomotion.LEGS_SPEED_RATE``).
 * **Friction in the plan** (``plan_friction`` :math:`\mu`): the pendulum's foot force leans
   :math:`F_x / F_z = (c - p')/z_c - \tan\phi` from the vertical (heading frame, :math:`p'` the effective pivot). On
   ground rising at :math:`\theta` along the heading, the friction cone about its normal allows
@@ -177,7 +178,7 @@ class WalkerConfig:
     speed: float = 0.0  # m/s along the heading
     heading: float = 0.0  # rad, world yaw of the walk and of the torso
     start_time: float = 0.5  # s, stand before
-    start_acceleration: float | None = None  # m/s^2: from start_time the speed command rises at this rate (None: at once)
+    speed_rate: float | None = None  # m/s^2: the speed command follows ``speed`` at most this fast, from 0 (None: at once)
     swing_time: float = 0.25  # s
     double_support_time: float = 0.05  # s
     ramp_time: float = 0.04  # s, contact weight 0 -> 1 after touchdown
@@ -231,9 +232,8 @@ class WalkerConfig:
             raise ParameterError(f"roll_gain must be a number >= 0 rad per m/s, got {self.roll_gain!r}")
         if not (isinstance(self.max_roll, (int, float)) and 0 <= self.max_roll <= 0.5):
             raise ParameterError(f"max_roll must be in [0, 0.5] rad, got {self.max_roll!r}")
-        if self.start_acceleration is not None and not (is_nonnegative_number(self.start_acceleration)
-                                                         and self.start_acceleration > 0):
-            raise ParameterError(f"start_acceleration must be None or > 0 m/s^2, got {self.start_acceleration!r}")
+        if self.speed_rate is not None and not (is_nonnegative_number(self.speed_rate) and self.speed_rate > 0):
+            raise ParameterError(f"speed_rate must be None or > 0 m/s^2, got {self.speed_rate!r}")
         if not is_nonnegative_number(self.roll_release_time):
             raise ParameterError(f"roll_release_time must be a number >= 0 s, got {self.roll_release_time!r}")
         if not (math.isfinite(self.speed) and abs(self.speed) <= 2.0):
@@ -291,7 +291,7 @@ class Walker:
         self.halt_time: float | None = None  # s, when the robot stood (``halt``: the first touchdown that can stand)
         self._failure_time: float | None = None  # when a fan failure was found (s)
         self._failure_thrust: float | None = None  # the fans' thrust then (N), where the other fan's ramp starts
-        self.speed_command = 0.0  # m/s along the heading: ``speed``, reached at ``start_acceleration`` from the start
+        self.speed_command = 0.0  # m/s along the heading: ``speed``, followed at ``speed_rate`` (from 0 at the start)
         self.roll = 0.0  # rad, the torso's roll reference of the last tick (``roll_gain``; heading frame)
         self._failure_roll = 0.0  # rad, ... when the fan failure was found (eased back to level from there)
         self.touchdowns: list[dict] = []  # per touchdown: time, side, planned and actual foot position (m)
@@ -641,9 +641,11 @@ class Walker:
         if any(failed[j] and self.mpc.fan_max[j] > 0 for j in range(2)):  # a fan died: plan without it, now
             self._on_fan_failure(failed)
         thrust_now = np.maximum(thrust_now - 0.5 * c.relief_thrust, 0.0)  # the plan's share of what the fans make
-        self.speed_command = c.speed
-        if c.start_acceleration is not None:
-            self.speed_command = math.copysign(min(abs(c.speed), c.start_acceleration * (t - c.start_time)), c.speed)
+        if c.speed_rate is None:
+            self.speed_command = c.speed
+        else:
+            step = c.speed_rate * (0.0 if self._last_t is None else max(t - self._last_t, 0.0))
+            self.speed_command += min(max(c.speed - self.speed_command, -step), step)
         if c.push_margin is not None:
             self._update_push(t, state)
         self._observe(t, state, thrust_now)
