@@ -288,6 +288,23 @@ def test_the_legs_alone_walk_from_rest_with_longer_double_supports_and_a_gentle_
     assert scenarios.run("walk", params, duration=6.0).metrics["fell"]
 
 
+def test_a_walk_along_a_heading_starts_facing_it():
+    """``walk --set heading_deg=90`` used to start facing +x: the legs alone then turned the torso 67 deg in 0.3 s
+    standing and fell at 2.5 s. The walk now starts facing its heading (MuJoCo's state: the base's yaw is 90 deg at
+    the start, no fall on the legs alone, and over the last 3 s it moves along +y at the command within 20 %, and
+    hardly along x)."""
+    r = scenarios.run("walk", {"thrusters": False, "speed": 0.5, "heading_deg": 90.0}, duration=6.0)
+    m, log = r.metrics, r.log
+    _check_common(m)
+    x, y, z, w = log.q[0, 3:7]
+    assert np.degrees(np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))) == pytest.approx(90.0, abs=1e-6)
+    assert not m["fell"], m
+    late = log.t > 3.0
+    moved = log.q[late][-1, :2] - log.q[late][0, :2]
+    duration = log.t[late][-1] - log.t[late][0]
+    assert abs(moved[1] / duration - 0.5) <= 0.1 and abs(moved[0]) < 0.15, moved
+
+
 def test_walker_speeds_up_at_its_speed_rate():
     """The speed command is 0 at ``start_time`` and rises at ``speed_rate`` to ``speed`` (closed form, read
     from the walker while it walks on the legs alone)."""

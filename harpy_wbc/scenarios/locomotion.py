@@ -91,7 +91,8 @@ def walking_setup(params: dict, seed: int, *, terrain: Terrain | None = None, wa
                   thrusters: bool = True, relief_thrust: float = 0.0, planner_gravity: float = GRAVITY,
                   thrust_share: float = 0.4, success: Callable | None = None, extra: Callable | None = None,
                   travel: tuple = (1.0, 0.0), fail: tuple | None = None, make_walker: Callable = Walker,
-                  monitor: Callable | None = None, net_horizontal_weight: float = 10.0) -> ScenarioSetup:
+                  monitor: Callable | None = None, net_horizontal_weight: float = 10.0,
+                  start_yaw: float = 0.0) -> ScenarioSetup:
     """Plant, walker, governor and whole-body QP for a walking scenario.
 
     Args:
@@ -105,11 +106,14 @@ def walking_setup(params: dict, seed: int, *, terrain: Terrain | None = None, wa
         make_walker: ``(robot, config, terrain=...) -> Walker`` (a :class:`~harpy_wbc.locomotion.jump.JumpWalker`, say).
         net_horizontal_weight: the QP's penalty on the fans' net horizontal force with a foot down.
         monitor: called with the plant after every tick.
+        start_yaw: the torso's yaw at the start (rad, world): a walk along a heading starts facing it.
     """
     robot = load_harpy()
     plant = HarpyPlant(PlantConfig(drive_mode="torque", terrain=terrain or Terrain(), imu_noise=ImuNoise(0, 0, 0, 0),
                                    seed=seed), robot)
-    plant.reset()
+    q0 = robot.q_neutral.copy()
+    q0[3:7] = [0.0, 0.0, math.sin(0.5 * start_yaw), math.cos(0.5 * start_yaw)]  # (x, y, z, w), about the world's z
+    plant.reset(q0)
     if fail is not None:
         plant.thrusters.fail(*fail)
     weight = robot.mass * GRAVITY
@@ -183,7 +187,7 @@ def build_walk(params: dict, seed: int) -> ScenarioSetup:
         walker["swing_time"] = params["swing_time"]
     return walking_setup(params, seed, walker=walker,
                          thrusters=params["thrusters"], thrust_share=share, success=success,
-                         travel=(math.cos(heading), math.sin(heading)),
+                         travel=(math.cos(heading), math.sin(heading)), start_yaw=heading,
                          extra=lambda log, walk, controller: {"thrust_share_used": round(share, 3)})
 
 
@@ -192,7 +196,8 @@ WALK = Scenario(
     summary="walk at a commanded speed on flat ground: MPC -> ERG -> whole-body QP, pitch and yaw free",
     keys=(
         Key("speed", 0.5, "commanded walking speed along the heading (m/s)", 0.0, 1.5),
-        Key("heading_deg", 0.0, "direction of the walk and of the torso (deg, 0 = +x)", -180.0, 180.0),
+        Key("heading_deg", 0.0, "direction of the walk and of the torso (deg, 0 = +x); the robot starts facing it",
+            -180.0, 180.0),
         Key("swing_time", 0.0, "duration of a swing (s), 0.2 .. 0.6; 0: the gait's own, 0.25 s and a 0.05 s double "
             "support with the fans, 0.22 s and 0.05 s on the legs alone (0.03 s in place)", 0.0, 0.6),
         Key("thrust_share", 0.3, "the MPC's fans may carry at most this fraction of the weight (at least "
