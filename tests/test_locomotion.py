@@ -334,6 +334,21 @@ def test_after_a_fan_failure_the_torsos_roll_eases_back_to_level():
     assert outcome[0.3]["limit_violations"] == 0
 
 
+def test_standing_on_one_fan_its_lift_is_capped_so_the_springs_keep_up(monkeypatch):
+    """The left fan at 2.5625 s, stepping in place: the stand began 0.44 s after, with the survivor lifting up to 0.3
+    of the weight. Its roll torque asked the feet's centre of pressure 10 cm toward the left foot faster than the ankle
+    springs move the load, the CoM drifted left at 0.2-0.27 m/s and the robot tipped over that foot 2 s into the stand.
+    Capped at :data:`~harpy_wbc.locomotion.walker.HALT_MAX_LIFT_FRACTION` (0.25) it stands (MuJoCo's state)."""
+    import harpy_wbc.locomotion.walker as walker_module
+
+    params = {"fail": "left", "fail_time": 2.5625, "speed": 0.0}
+    m = scenarios.run("thruster-failure", params, duration=6.0).metrics
+    assert m["limit_violations"] == 0
+    assert not m["fell"] and m["stood_after_s"] is not None, m
+    monkeypatch.setattr(walker_module, "HALT_MAX_LIFT_FRACTION", 0.3)
+    assert scenarios.run("thruster-failure", params, duration=6.0).metrics["fell"]
+
+
 def test_the_disturbance_observer_does_not_learn_an_impulse():
     """A 1 N s push is a 0.25 m/s velocity step in one tick: a lasting-force observer would read 125 m/s^2 for a
     tick; the walker's estimate must not move, while a small steady residual is still learnt."""

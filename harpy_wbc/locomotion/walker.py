@@ -59,7 +59,8 @@ Each tick :class:`Walker` turns the measured state into :class:`~harpy_wbc.wbc.p
   learns what lasts). Measured (``benchmarks/push_ratio.py``): the fans recover 3 N s in 7 of 8 directions and
   phases and 4 N s in 6 of 8, against 4 and 4; walking, the torso rolls at most 2.3-2.8 deg. At a fan failure the
   roll found then eases back to level over ``roll_release_time`` (0.3 s) instead of at once: a failure at 0 or 0.5 m/s
-  stands in 167 of 168 cases, against 166 (``benchmarks/thruster_failure_sweep.py``).
+  stands in 167 of 168 cases, against 166 (``benchmarks/thruster_failure_sweep.py``; 168 with
+  :data:`HALT_MAX_LIFT_FRACTION` at 0.25).
 * **A gentle start** (``speed_rate``). The speed command can follow ``speed`` at a bounded rate, from 0 at
   ``start_time`` and after any change of ``speed``; the legs alone need it to start walking
   (``harpy_wbc.scenarios.locomotion.LEGS_SPEED_RATE``).
@@ -121,7 +122,11 @@ if TYPE_CHECKING:
 _OTHER = {"left": "right", "right": "left"}
 HALT_CAPTURE_GAIN = 3.0  # 1/s: standing on a line of feet, the sagittal capture point's decay rate
 HALT_LIFT_FRACTION = 0.15  # standing on a line of feet, the fans lift at least this share of the weight ...
-HALT_MAX_LIFT_FRACTION = 0.3  # ... and at most this (the gimbals' reach is tan(gamma) of it)
+# ... and at most this (the gimbals' reach is tan(gamma) of it). One fan lifting rolls the body toward the other foot,
+# and the feet's loads follow through their ankle springs slowly: at 0.3 (11.8 N) a stand at 0 m/s drifted toward
+# the failed fan's foot at 0.2-0.27 m/s and tipped over it 2 s after it began; 0.25 stands 168 of 168 failures at 0
+# and 0.5 m/s (167 with 0.3), and as many as 0.3 at 0.3, 0.7 and 1.0 m/s (294 of 294, 28 of 28, 7 of 28)
+HALT_MAX_LIFT_FRACTION = 0.25
 HALT_COP_MARGIN = 0.02  # m: standing, the centre of pressure is planned this far inside the feet
 HALT_ENTRY_MARGIN = 0.01  # m: a stand begins only with the lateral capture point this far inside the hips' reach
 HALT_STEP_MARGIN = 0.03  # m: stepping toward a stand, the swing foot lands this much further out than that asks
