@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Walking on the legs alone (``walk --set thrusters=off``) against walking with the fans, speed by speed.
 
-    .venv/bin/python benchmarks/legs_alone_walk.py            # 16 runs of 20 s, about 3 min on 2 cores
+    .venv/bin/python benchmarks/legs_alone_walk.py            # 14 runs of 20 s, about 1 min on 2 cores
 
 Prints one row per speed: for the legs alone and for the fans (the walk's defaults), success, mean speed since the
 first step, the largest foot slip, the lateral drift, the fans' and the joints' energy and the cost of transport,

@@ -45,7 +45,7 @@ AFTER_FAN_FAILURE = {"yaw_rate_gain": YAW_RATE_GAIN}
 # leaving foot's load cannot move through its ankle spring (17 N at lift-off, median, after a fan failure), the foot
 # is dragged at the friction limit, and the feet's opposed forward forces twist the body (22 deg in 0.2 s traced).
 # After a fan failure at 0.3 m/s: 125 of 126, and 168 of 168 on held-out times, survive, against 113 and 154. Walking
-# from rest (20 s, with LEGS_SPEED_RATE): 0.2-0.7 m/s walk, where 0.03 s fell from 0.3 m/s on. Stepping in
+# from rest (20 s, with LEGS_SPEED_RATE): 0.1-0.75 m/s walk, where 0.03 s fell from 0.3 m/s on. Stepping in
 # place the legs alone keep 0.03 s: pushed they recover more with it (0.5 N s in 8 of 8 cases, against 5 of 8), and
 # unpushed their feet slide 4 mm instead of 17 (benchmarks/liftoff_load.py, docs/scenarios/thruster-failure.md)
 LEGS_WALKING_DOUBLE_SUPPORT = 0.05  # s
@@ -178,9 +178,9 @@ def build_walk(params: dict, seed: int) -> ScenarioSetup:
     lowering = WALK_LOWERING_PER_SPEED * max(abs(params["speed"]) - 0.5, 0.0)
     share = walk_thrust_share(params["thrust_share"], params["speed"])
     walker = {"speed": params["speed"], "heading": heading, "com_lowering": lowering}
-    # 0: the gait's own swing (the legs alone need their quicker one: with the fans' 0.25 s they fell within 5 s)
     if not params["thrusters"] and params["speed"] != 0.0:  # the legs alone, walking: see LEGS_WALKING_DOUBLE_SUPPORT
         walker.update(double_support_time=LEGS_WALKING_DOUBLE_SUPPORT, speed_rate=LEGS_SPEED_RATE)
+    # 0: the gait's own swing (the legs alone need their quicker one: with the fans' 0.25 s they fell within 5 s)
     if params["swing_time"] > 0:
         if params["swing_time"] < 0.2:
             raise ParameterError(f"walk swing_time must be 0 (the gait's own) or within 0.2 .. 0.6 s, got {params['swing_time']!r}")
