@@ -202,7 +202,7 @@ WALK = Scenario(
             "support with the fans, 0.22 s and 0.05 s on the legs alone (0.03 s in place)", 0.0, 0.6),
         Key("thrust_share", 0.3, "the MPC's fans may carry at most this fraction of the weight (at least "
             "0.2 + (speed - 0.7 m/s) / 3, at most 0.4 so: see thrust_share_used in the metrics)", 0.0, 0.9),
-        Key("thrusters", True, "off: legs and capture point alone"),
+        Key("thrusters", True, "off: legs and capture point alone (measured to walk 0.1-0.75 m/s; 0.8 m/s falls)"),
     ),
     build=build_walk,
     duration=20.0,
