@@ -6,7 +6,8 @@
 For each impulse, the share of (direction, push time) cases recovered, with the fans and with the legs
 alone; then the largest impulse recovered in every case and in most cases (at least 3 of 4), and their ratio.
 
-``--legs-yaw-rate-gain 3`` runs the legs alone with the yaw-rate law of the fan-failure reactions (session 7), and
+``--fans-on-demand`` runs the fans' side on the legs' gait with the fans idle until the push (the push's
+``fans_on_demand`` key). ``--legs-yaw-rate-gain 3`` runs the legs alone with the yaw-rate law of the fan-failure reactions (session 7), and
 ``--directions``, ``--times``, ``--legs-only`` widen or narrow the set: the docs' 64-case comparison is the 1 and 2 N s rows
 of ``--legs-only --directions -135,-90,-45,0,45,90,135,180 --times 3.0,3.075,3.15,3.225``, each gain.
 """
@@ -31,9 +32,10 @@ def _use_yaw_rate_gain(gain):
 
 
 def _run(job):
-    fans, impulse, direction, push_time = job
+    fans, impulse, direction, push_time, on_demand = job
     m = scenarios.run("push", {"impulse_ns": impulse, "thrusters": fans, "direction_deg": direction,
-                               "push_time": push_time}, duration=push_time + 4.0).metrics
+                               "push_time": push_time, "fans_on_demand": fans and on_demand},
+                      duration=push_time + 4.0).metrics
     return fans, impulse, direction, push_time, bool(m["recovered"])
 
 
@@ -44,17 +46,19 @@ def main() -> None:
     parser.add_argument("--directions", default=",".join(f"{d:g}" for d in DIRECTIONS), help="comma-separated (deg)")
     parser.add_argument("--times", default=",".join(f"{t:g}" for t in PUSH_TIMES), help="comma-separated push times (s)")
     parser.add_argument("--legs-only", action="store_true", help="only the legs-alone runs")
+    parser.add_argument("--fans-on-demand", action="store_true",
+                        help="the fans' runs step on the legs' gait with the fans idle until the push (fans_on_demand)")
     args = parser.parse_args()
     directions = [float(d) for d in args.directions.split(",")]
     times = [float(t) for t in args.times.split(",")]
     sides = (False,) if args.legs_only else (True, False)
-    jobs = [(f, i, d, t) for f in sides for i in IMPULSES[f] for d in directions for t in times]
+    jobs = [(f, i, d, t, args.fans_on_demand) for f in sides for i in IMPULSES[f] for d in directions for t in times]
     with ProcessPoolExecutor(args.workers, initializer=_use_yaw_rate_gain, initargs=(args.legs_yaw_rate_gain,)) as pool:
         results = list(pool.map(_run, jobs))
     cases = len(directions) * len(times)
     every, most = {}, {}
     for fans in sides:
-        label = "fans and legs" if fans else "legs alone"
+        label = ("fans on demand" if args.fans_on_demand else "fans and legs") if fans else "legs alone"
         every[fans] = most[fans] = 0.0
         all_so_far = most_so_far = True  # every smaller impulse met the bar too
         for impulse in IMPULSES[fans]:

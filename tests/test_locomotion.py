@@ -349,6 +349,22 @@ def test_standing_on_one_fan_its_lift_is_capped_so_the_springs_keep_up(monkeypat
     assert scenarios.run("thruster-failure", params, duration=6.0).metrics["fell"]
 
 
+def test_with_fans_on_demand_the_fans_idle_until_the_push_and_then_catch_it():
+    """``push --set fans_on_demand=on``: stepping in place on the legs' gait the fans make no thrust (MuJoCo's fans,
+    under 0.05 N) until the walker's observer sees the push; it wakes them within 10 ms, and the 3 N s forward push,
+    which the legs alone do not survive, is recovered. Without thrusters the key is refused by name."""
+    params = {"impulse_ns": 3.0, "direction_deg": 0.0, "push_time": 3.0}
+    r = scenarios.run("push", {**params, "fans_on_demand": True}, duration=7.0)
+    m, log = r.metrics, r.log
+    _check_common(m)
+    assert np.all(log.thrust[log.t < 3.0] < 0.05), log.thrust[log.t < 3.0].max()
+    assert 3.0 <= m["fans_woken_s"] <= 3.01, m["fans_woken_s"]
+    assert m["recovered"] and np.max(log.thrust[log.t > 3.0]) > 5.0, m
+    assert not scenarios.run("push", {**params, "thrusters": False}, duration=7.0).metrics["recovered"]
+    with pytest.raises(ParameterError, match="fans_on_demand"):
+        scenarios.run("push", {**params, "thrusters": False, "fans_on_demand": True}, duration=0.1)
+
+
 def test_the_disturbance_observer_does_not_learn_an_impulse():
     """A 1 N s push is a 0.25 m/s velocity step in one tick: a lasting-force observer would read 125 m/s^2 for a
     tick; the walker's estimate must not move, while a small steady residual is still learnt."""

@@ -61,6 +61,12 @@ Each tick :class:`Walker` turns the measured state into :class:`~harpy_wbc.wbc.p
   roll found then eases back to level over ``roll_release_time`` (0.3 s) instead of at once: a failure at 0 or 0.5 m/s
   stands in 167 of 168 cases, against 166 (``benchmarks/thruster_failure_sweep.py``; 168 with
   :data:`HALT_MAX_LIFT_FRACTION` at 0.25).
+* **Fans on demand** (``fans_on_demand``). The fans idle, nothing planned and the QP's collective capped at 0, until
+  the disturbance observer sees an impulse (a one-tick residual above ``observer_impulse``: a push); from then on they
+  act as usual. On the legs-only gait in place (``push --set fans_on_demand=on``) the fans recover as many pushes as
+  when they lift all along on their own gait (``benchmarks/push_ratio.py --fans-on-demand``: 3 N s in 7 of 8
+  directions and phases, 4 N s in 6, 6 N s in 2; which case fails moves with details as small as 0.04 N of idle
+  thrust), and spend nothing before the push (a 3 N s push over 7 s: 2.2 kJ against 3.8 kJ).
 * **A gentle start** (``speed_rate``). The speed command can follow ``speed`` at a bounded rate, from 0 at
   ``start_time`` and after any change of ``speed``; the legs alone need it to start walking
   (``harpy_wbc.scenarios.locomotion.LEGS_SPEED_RATE``).
@@ -213,6 +219,7 @@ class WalkerConfig:
     roll_gain: float = 0.3  # rad per m/s: with the fans lifting, the torso rolls against the lateral velocity (module doc)
     max_roll: float = 0.3  # rad, ... at most this far
     roll_release_time: float = 0.3  # s: after a fan failure the roll eases back to level over this (0: at once)
+    fans_on_demand: bool = False  # the fans idle (no thrust planned or allowed) until the walker sees an impulse (module doc)
     step_width: float | None = 0.1  # m, the feet's nominal lateral offset from the CoM; None: the stance's half-width
     double_support_gain: float = 15.0  # 1/s: in double support the CoM accelerates toward the commanded speed
     speed_integral_gain: float = 0.5  # 1/s: the speed handed to the MPC integrates the speed error
@@ -298,6 +305,7 @@ class Walker:
         self._failure_thrust: float | None = None  # the fans' thrust then (N), where the other fan's ramp starts
         self.speed_command = 0.0  # m/s along the heading: ``speed``, followed at ``speed_rate`` (from 0 at the start)
         self.roll = 0.0  # rad, the torso's roll reference of the last tick (``roll_gain``; heading frame)
+        self.fans_on_time: float | None = None  # s, with ``fans_on_demand``: when an impulse woke the fans
         self._failure_roll = 0.0  # rad, ... when the fan failure was found (eased back to level from there)
         self.touchdowns: list[dict] = []  # per touchdown: time, side, planned and actual foot position (m)
         self.liftoffs: list[tuple[float, str]] = []  # per lift-off: time (s), side
@@ -551,6 +559,8 @@ class Walker:
             return
         residual = (velocity - previous[1]) / dt - previous[2]
         if math.hypot(*residual.tolist()) > c.observer_impulse:  # a velocity step: the plan starts from it, no force to learn
+            if c.fans_on_demand and self.fans_on_time is None:
+                self.fans_on_time = t
             return
         self.disturbance += min(dt / c.observer_time, 1.0) * (residual - self.disturbance)
         self.disturbance[:] = [min(max(x, -3.0), 3.0) for x in self.disturbance.tolist()]
@@ -638,6 +648,8 @@ class Walker:
             com_xy = self._stand_com[:2] + self._shift * 0.5 * (1.0 - math.cos(math.pi * x))
             refs = References(com=np.array([com_xy[0], com_xy[1], z_ref]),
                               base_rotation=self.base_rotation, posture=self.posture, contact=contact)
+            if c.fans_on_demand:  # asleep from the start
+                refs.max_thrust_fraction = 0.0
             self.log = {"phase": 0.0}
             return refs
         if self.phase == "stand":  # the walk begins as if the first stance foot had just landed
@@ -654,6 +666,9 @@ class Walker:
         if c.push_margin is not None:
             self._update_push(t, state)
         self._observe(t, state, thrust_now)
+        idle = c.fans_on_demand and self.fans_on_time is None
+        if c.fans_on_demand:  # asleep: the MPC plans no thrust; woken: every fan not known to have failed
+            self.mpc.fan_max[:] = [0.0 if idle or failed[j] else self.lip.max_thrust for j in range(2)]
         if self._last_t is not None and c.speed_integral_gain > 0:
             error = self.speed_command - float(self._to_heading(state.com_velocity[:2])[0])
             bound = min(c.max_speed_bias, SPEED_BIAS_FLOOR + c.speed_bias_fraction * abs(self.speed_command))
@@ -730,6 +745,8 @@ class Walker:
         # one fan left, stepping: its gimbal's tilt (the QP's yaw and pitch lever) would push the body along, lunges of
         # 0.7-1.2 m/s measured; its horizontal thrust may only decay (the stand, which needs the gimbal, gets it back)
         refs.hold_gimbals = self._failure_time is not None and c.hold_gimbals_on_failure
+        if idle:
+            refs.max_thrust_fraction = 0.0  # ... and the QP lifts nothing
         push = 0.5 * self.push_force(f[0], f[1])  # N per fan, along the torso's x (level, heading yaw)
         refs.thrust_ref = np.array([[push, f[0]], [push, f[1]]]) + 0.5 * c.relief_thrust * np.array([[0.0, 1.0], [0.0, 1.0]])
         if self.terrain.slope_deg != 0.0:

@@ -223,8 +223,19 @@ def build_push(params: dict, seed: int) -> ScenarioSetup:
         m["recovered"] = (not m["fell"]) and m["end_speed_mps"] < 0.3
         return m["recovered"]
 
-    setup = walking_setup(params, seed, walker={"speed": 0.0}, thrusters=params["thrusters"], success=success,
-                          extra=extra)
+    walker = {"speed": 0.0}
+    if params["fans_on_demand"]:  # the legs' own gait, the fans asleep until the push (Walker's module doc)
+        if not params["thrusters"]:
+            raise ParameterError("push fans_on_demand needs thrusters=on (the fans it wakes)")
+        walker.update(LEGS_ONLY_GAIT, fans_on_demand=True)
+
+    def woken(log, walk, controller) -> dict:
+        out = extra(log, walk, controller)
+        if params["fans_on_demand"]:
+            out["fans_woken_s"] = None if walk.fans_on_time is None else round(walk.fans_on_time, 4)
+        return out
+
+    setup = walking_setup(params, seed, walker=walker, thrusters=params["thrusters"], success=success, extra=woken)
     if params["impulse_ns"] > 0:
         angle = math.radians(params["direction_deg"])
         setup.plant.add_impulse(params["push_time"], params["impulse_ns"] * np.array([math.cos(angle), math.sin(angle), 0.0]))
@@ -239,6 +250,8 @@ PUSH = Scenario(
         Key("direction_deg", 0.0, "direction of the push in the ground plane (deg, 0 forward, 90 left)", -180.0, 180.0),
         Key("push_time", 3.0, "time of the push (s)", 1.0, 30.0),
         Key("thrusters", True, "off: the legs and the capture point alone"),
+        Key("fans_on_demand", False, "on (with thrusters): the legs-only gait with the fans idle until the walker sees "
+            "the push, then the fans too (metric fans_woken_s)"),
     ),
     build=build_push,
     duration=7.0,
