@@ -331,6 +331,8 @@ class Walker:
         self._set_step_width(0.5 * abs(float(feet[0][1] - feet[1][1])) if c.step_width is None else c.step_width)
         self.hip_reach = hip_reach(self.robot)
         self.mpc = LipMpc(self.lip, self.mpc_config)
+        if c.fans_on_demand:  # asleep: the MPC plans no thrust until an impulse wakes the fans (_observe)
+            self.mpc.fan_max[:] = 0.0
         self._stand_com = state.com.copy()
         self.lane = float(self._to_heading(state.com[:2])[1])
         toward = state.foot[f"{c.first_stance}_foot"]["position"][:2] - state.com[:2]
@@ -559,8 +561,9 @@ class Walker:
             return
         residual = (velocity - previous[1]) / dt - previous[2]
         if math.hypot(*residual.tolist()) > c.observer_impulse:  # a velocity step: the plan starts from it, no force to learn
-            if c.fans_on_demand and self.fans_on_time is None:
+            if self._fans_asleep:  # woken: both fans may be planned again (one that died meanwhile is found next tick)
                 self.fans_on_time = t
+                self.mpc.fan_max[:] = self.lip.max_thrust
             return
         self.disturbance += min(dt / c.observer_time, 1.0) * (residual - self.disturbance)
         self.disturbance[:] = [min(max(x, -3.0), 3.0) for x in self.disturbance.tolist()]
@@ -648,7 +651,7 @@ class Walker:
             com_xy = self._stand_com[:2] + self._shift * 0.5 * (1.0 - math.cos(math.pi * x))
             refs = References(com=np.array([com_xy[0], com_xy[1], z_ref]),
                               base_rotation=self.base_rotation, posture=self.posture, contact=contact)
-            if c.fans_on_demand:  # asleep from the start
+            if self._fans_asleep:  # ... and the QP lifts nothing
                 refs.max_thrust_fraction = 0.0
             self.log = {"phase": 0.0}
             return refs
@@ -666,9 +669,6 @@ class Walker:
         if c.push_margin is not None:
             self._update_push(t, state)
         self._observe(t, state, thrust_now)
-        idle = c.fans_on_demand and self.fans_on_time is None
-        if c.fans_on_demand:  # asleep: the MPC plans no thrust; woken: every fan not known to have failed
-            self.mpc.fan_max[:] = [0.0 if idle or failed[j] else self.lip.max_thrust for j in range(2)]
         if self._last_t is not None and c.speed_integral_gain > 0:
             error = self.speed_command - float(self._to_heading(state.com_velocity[:2])[0])
             bound = min(c.max_speed_bias, SPEED_BIAS_FLOOR + c.speed_bias_fraction * abs(self.speed_command))
@@ -745,7 +745,7 @@ class Walker:
         # one fan left, stepping: its gimbal's tilt (the QP's yaw and pitch lever) would push the body along, lunges of
         # 0.7-1.2 m/s measured; its horizontal thrust may only decay (the stand, which needs the gimbal, gets it back)
         refs.hold_gimbals = self._failure_time is not None and c.hold_gimbals_on_failure
-        if idle:
+        if self._fans_asleep:
             refs.max_thrust_fraction = 0.0  # ... and the QP lifts nothing
         push = 0.5 * self.push_force(f[0], f[1])  # N per fan, along the torso's x (level, heading yaw)
         refs.thrust_ref = np.array([[push, f[0]], [push, f[1]]]) + 0.5 * c.relief_thrust * np.array([[0.0, 1.0], [0.0, 1.0]])
@@ -784,6 +784,11 @@ class Walker:
         refs.base_rotation = refs.base_rotation @ np.array([[1.0, 0.0, 0.0], [0.0, cos, -sin], [0.0, sin, cos]])
         accel = -lift * sin * (1.0 + lip.fan_height / lip.z_c) / lip.mass
         refs.com_acceleration = refs.com_acceleration + np.append(self._to_world([0.0, accel]), 0.0)
+
+    @property
+    def _fans_asleep(self) -> bool:
+        """With ``fans_on_demand``, before an impulse has woken the fans."""
+        return self.cfg.fans_on_demand and self.fans_on_time is None
 
     def _set_heading(self, heading: float) -> None:
         """The walk's heading (rad, world yaw): its frame and the torso's level reference."""

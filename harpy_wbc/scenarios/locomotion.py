@@ -217,7 +217,10 @@ def build_push(params: dict, seed: int) -> ScenarioSetup:
     def extra(log, walk, controller) -> dict:
         late = _late(log, 1.0)
         end_speed = float(np.linalg.norm(log.v[late, :2], axis=1).mean())
-        return {"impulse_ns": params["impulse_ns"], "end_speed_mps": round(end_speed, 4)}
+        out = {"impulse_ns": params["impulse_ns"], "end_speed_mps": round(end_speed, 4)}
+        if params["fans_on_demand"]:
+            out["fans_woken_s"] = None if walk.fans_on_time is None else round(walk.fans_on_time, 4)
+        return out
 
     def success(log, m) -> bool:
         m["recovered"] = (not m["fell"]) and m["end_speed_mps"] < 0.3
@@ -229,13 +232,7 @@ def build_push(params: dict, seed: int) -> ScenarioSetup:
             raise ParameterError("push fans_on_demand needs thrusters=on (the fans it wakes)")
         walker.update(LEGS_ONLY_GAIT, fans_on_demand=True)
 
-    def woken(log, walk, controller) -> dict:
-        out = extra(log, walk, controller)
-        if params["fans_on_demand"]:
-            out["fans_woken_s"] = None if walk.fans_on_time is None else round(walk.fans_on_time, 4)
-        return out
-
-    setup = walking_setup(params, seed, walker=walker, thrusters=params["thrusters"], success=success, extra=woken)
+    setup = walking_setup(params, seed, walker=walker, thrusters=params["thrusters"], success=success, extra=extra)
     if params["impulse_ns"] > 0:
         angle = math.radians(params["direction_deg"])
         setup.plant.add_impulse(params["push_time"], params["impulse_ns"] * np.array([math.cos(angle), math.sin(angle), 0.0]))
