@@ -7,8 +7,9 @@ For each impulse, the share of (direction, push time) cases recovered, with the 
 alone; then the largest impulse recovered in every case and in most cases (at least 3 of 4), and their ratio.
 
 ``--fans-on-demand`` runs the fans' side on the legs' gait with the fans idle until the push (the push's
-``fans_on_demand`` key). ``--legs-yaw-rate-gain 3`` runs the legs alone with the yaw-rate law of the fan-failure reactions (session 7), and
-``--directions``, ``--times``, ``--legs-only`` widen or narrow the set: the docs' 64-case comparison is the 1 and 2 N s rows
+``fans_on_demand`` key). ``--speed 0.5`` pushes a walk at 0.5 m/s instead of stepping in place (recovered: back within
+0.3 m/s of the walk's velocity). ``--legs-yaw-rate-gain 3`` runs the legs alone with the yaw-rate law of the fan-failure reactions (session 7), and
+``--directions``, ``--times``, ``--legs-only``, ``--fans-only`` widen or narrow the set: the docs' 64-case comparison is the 1 and 2 N s rows
 of ``--legs-only --directions -135,-90,-45,0,45,90,135,180 --times 3.0,3.075,3.15,3.225``, each gain.
 """
 
@@ -32,9 +33,9 @@ def _use_yaw_rate_gain(gain):
 
 
 def _run(job):
-    fans, impulse, direction, push_time, on_demand = job
+    fans, impulse, direction, push_time, on_demand, speed = job
     m = scenarios.run("push", {"impulse_ns": impulse, "thrusters": fans, "direction_deg": direction,
-                               "push_time": push_time, "fans_on_demand": fans and on_demand},
+                               "push_time": push_time, "fans_on_demand": fans and on_demand, "speed": speed},
                       duration=push_time + 4.0).metrics
     return fans, impulse, direction, push_time, bool(m["recovered"])
 
@@ -46,13 +47,17 @@ def main() -> None:
     parser.add_argument("--directions", default=",".join(f"{d:g}" for d in DIRECTIONS), help="comma-separated (deg)")
     parser.add_argument("--times", default=",".join(f"{t:g}" for t in PUSH_TIMES), help="comma-separated push times (s)")
     parser.add_argument("--legs-only", action="store_true", help="only the legs-alone runs")
+    parser.add_argument("--fans-only", action="store_true", help="only the fans' runs")
     parser.add_argument("--fans-on-demand", action="store_true",
                         help="the fans' runs step on the legs' gait with the fans idle until the push (fans_on_demand)")
+    parser.add_argument("--impulses", default=None, help="comma-separated impulses (N s) for both sides")
+    parser.add_argument("--speed", type=float, default=0.0, help="walking speed forward (m/s; 0: in place)")
     args = parser.parse_args()
     directions = [float(d) for d in args.directions.split(",")]
     times = [float(t) for t in args.times.split(",")]
-    sides = (False,) if args.legs_only else (True, False)
-    jobs = [(f, i, d, t, args.fans_on_demand) for f in sides for i in IMPULSES[f] for d in directions for t in times]
+    sides = (False,) if args.legs_only else (True,) if args.fans_only else (True, False)
+    impulses = IMPULSES if args.impulses is None else {f: [float(i) for i in args.impulses.split(",")] for f in (True, False)}
+    jobs = [(f, i, d, t, args.fans_on_demand, args.speed) for f in sides for i in impulses[f] for d in directions for t in times]
     with ProcessPoolExecutor(args.workers, initializer=_use_yaw_rate_gain, initargs=(args.legs_yaw_rate_gain,)) as pool:
         results = list(pool.map(_run, jobs))
     cases = len(directions) * len(times)
@@ -61,7 +66,7 @@ def main() -> None:
         label = ("fans on demand" if args.fans_on_demand else "fans and legs") if fans else "legs alone"
         every[fans] = most[fans] = 0.0
         all_so_far = most_so_far = True  # every smaller impulse met the bar too
-        for impulse in IMPULSES[fans]:
+        for impulse in impulses[fans]:
             rows = [r for r in results if r[0] == fans and r[1] == impulse]
             ok = sum(r[4] for r in rows)
             failed = [f"{d:+.0f} deg at {t} s" for _, _, d, t, recovered in rows if not recovered]
@@ -72,7 +77,7 @@ def main() -> None:
                 every[fans] = impulse
             if most_so_far:
                 most[fans] = impulse
-    if args.legs_only:
+    if len(sides) < 2:
         return
     for name, table in (("in every case", every), ("in at least 3 of 4 cases", most)):
         ratio = table[True] / table[False] if table[False] > 0 else float("inf")

@@ -365,6 +365,28 @@ def test_with_fans_on_demand_the_fans_idle_until_the_push_and_then_catch_it():
         scenarios.run("push", {**params, "thrusters": False, "fans_on_demand": True}, duration=0.1)
 
 
+def test_walking_with_fans_on_demand_the_legs_walk_and_a_push_wakes_the_fans():
+    """``walk --set fans_on_demand=on``: at 0.5 m/s the legs walk with the fans idle (MuJoCo's fans under 0.05 N, no
+    fan energy). Pushed forward by 3 N s at 3 s (``push --set speed=0.5``), which the legs alone never recovered
+    walking (0 of 8 cases in ``benchmarks/push_ratio.py --speed 0.5``), the observer wakes the fans within 10 ms and
+    the walk goes on within 0.3 m/s of its velocity. Above the legs' measured 0.75 m/s the key is refused by name."""
+    r = scenarios.run("walk", {"speed": 0.5, "fans_on_demand": True}, duration=5.0)
+    _check_common(r.metrics)
+    assert r.metrics["fans_woken_s"] is None, r.metrics
+    assert abs(np.mean(r.log.v[r.log.t > 3.0, 0]) - 0.5) <= 0.1  # walking (the mean since the start has its speed-up)
+    assert np.all(r.log.thrust < 0.05) and r.metrics["thrust_energy_j"] < 1.0, r.metrics
+    params = {"speed": 0.5, "impulse_ns": 3.0, "direction_deg": 0.0, "push_time": 3.0}
+    r = scenarios.run("push", {**params, "fans_on_demand": True}, duration=7.0)
+    m, log = r.metrics, r.log
+    _check_common(m)
+    assert np.all(log.thrust[log.t < 3.0] < 0.05), log.thrust[log.t < 3.0].max()
+    assert 3.0 <= m["fans_woken_s"] <= 3.01 and m["recovered"], m
+    assert np.mean(log.v[log.t > 6.0, 0]) > 0.25  # walking on, not standing
+    assert not scenarios.run("push", {**params, "thrusters": False}, duration=7.0).metrics["recovered"]
+    with pytest.raises(ParameterError, match="fans_on_demand"):
+        scenarios.run("walk", {"speed": 1.0, "fans_on_demand": True}, duration=0.1)
+
+
 def test_the_disturbance_observer_does_not_learn_an_impulse():
     """A 1 N s push is a 0.25 m/s velocity step in one tick: a lasting-force observer would read 125 m/s^2 for a
     tick; the walker's estimate must not move, while a small steady residual is still learnt."""

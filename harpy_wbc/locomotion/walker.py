@@ -37,8 +37,9 @@ Each tick :class:`Walker` turns the measured state into :class:`~harpy_wbc.wbc.p
 * **A heading that gives way** (``heading_follow``, the legs-first reaction to a fan failure): with no fan to turn
   the body, its yaw is held only through the short double supports (below), and it swings 20-60 deg off in the
   falls measured. At each touchdown the heading then moves ``heading_follow`` of the way to the torso's yaw, so the
-  footholds are planned where the hips can reach them: 0.5 survives 188 of 210 failure cases on the legs, against
-  176 holding the heading and 179 following the yaw all the way.
+  footholds are planned where the hips can reach them: when it was chosen (session 10, the controller of then) 0.5
+  survived 188 of 210 failure cases on the legs, against 176 holding the heading and 179 following the yaw all the way
+  (the reaction as a whole now survives 293 of 294: ``docs/scenarios/thruster-failure.md``).
 * **Yaw without fans** (``yaw_rate_gain``). The centroidal yaw momentum changes by
   :math:`\tau_z = (p - c)_x f_y - (p - c)_y f_x`; on one point foot the pendulum's force :math:`f = m\omega^2 (c - p)`
   is parallel to :math:`c - p`, so :math:`\tau_z = 0`: without fans only a double support (the feet's forces across
@@ -66,7 +67,9 @@ Each tick :class:`Walker` turns the measured state into :class:`~harpy_wbc.wbc.p
   act as usual. On the legs-only gait in place (``push --set fans_on_demand=on``) the fans recover as many pushes as
   when they lift all along on their own gait (``benchmarks/push_ratio.py --fans-on-demand``: 3 N s in 7 of 8
   directions and phases, 4 N s in 6, 6 N s in 2; which case fails moves with details as small as 0.04 N of idle
-  thrust), and spend nothing before the push (a 3 N s push over 7 s: 2.2 kJ against 3.8 kJ).
+  thrust), and spend nothing before the push (a 3 N s push over 7 s: 2.2 kJ against 3.8 kJ). Walking
+  (``walk --set fans_on_demand=on``, ``push --set speed=0.5``) the legs' walking gait carries the robot up to 0.75 m/s
+  with the fans asleep, and a push wakes them the same way (docs/scenarios/push.md).
 * **A gentle start** (``speed_rate``). The speed command can follow ``speed`` at a bounded rate, from 0 at
   ``start_time`` and after any change of ``speed``; the legs alone need it to start walking
   (``harpy_wbc.scenarios.locomotion.LEGS_SPEED_RATE``).

@@ -52,6 +52,8 @@ LEGS_WALKING_DOUBLE_SUPPORT = 0.05  # s
 # ... and from rest the legs alone speed up at 0.5 m/s^2: with the whole command at once the first steps fell (1.3-2
 # s into the walk at 0.3-0.7 m/s with 0.05 s double supports; 0.25 m/s^2 walks too, measured, docs/scenarios/walk.md)
 LEGS_SPEED_RATE = 0.5  # m/s^2
+# ... and so they walk 0.1-0.75 m/s for 20 s (0.8 m/s fell at 11.6 s; benchmarks/legs_alone_walk.py)
+LEGS_MAX_SPEED = 0.75  # m/s
 
 
 class StandPhaseGovernor:
@@ -178,8 +180,9 @@ def build_walk(params: dict, seed: int) -> ScenarioSetup:
     lowering = WALK_LOWERING_PER_SPEED * max(abs(params["speed"]) - 0.5, 0.0)
     share = walk_thrust_share(params["thrust_share"], params["speed"])
     walker = {"speed": params["speed"], "heading": heading, "com_lowering": lowering}
-    if not params["thrusters"] and params["speed"] != 0.0:  # the legs alone, walking: see LEGS_WALKING_DOUBLE_SUPPORT
-        walker.update(double_support_time=LEGS_WALKING_DOUBLE_SUPPORT, speed_rate=LEGS_SPEED_RATE)
+    _check_fans_on_demand("walk", params)
+    if params["fans_on_demand"] or not params["thrusters"]:  # the legs first (Walker's module doc)
+        walker.update(legs_gait(params["speed"], params["fans_on_demand"]))
     # 0: the gait's own swing (the legs alone need their quicker one: with the fans' 0.25 s they fell within 5 s)
     if params["swing_time"] > 0:
         if params["swing_time"] < 0.2:
@@ -188,7 +191,7 @@ def build_walk(params: dict, seed: int) -> ScenarioSetup:
     return walking_setup(params, seed, walker=walker,
                          thrusters=params["thrusters"], thrust_share=share, success=success,
                          travel=(math.cos(heading), math.sin(heading)), start_yaw=heading,
-                         extra=lambda log, walk, controller: {"thrust_share_used": round(share, 3)})
+                         extra=lambda log, walk, controller: {"thrust_share_used": round(share, 3), **_woken(params, walk)})
 
 
 WALK = Scenario(
@@ -203,6 +206,8 @@ WALK = Scenario(
         Key("thrust_share", 0.3, "the MPC's fans may carry at most this fraction of the weight (at least "
             "0.2 + (speed - 0.7 m/s) / 3, at most 0.4 so: see thrust_share_used in the metrics)", 0.0, 0.9),
         Key("thrusters", True, "off: legs and capture point alone (measured to walk 0.1-0.75 m/s; 0.8 m/s falls)"),
+        Key("fans_on_demand", False, "on (with thrusters, up to 0.75 m/s): the legs' gait with the fans idle until the "
+            "walker sees an impulse, then the fans too (metric fans_woken_s)"),
     ),
     build=build_walk,
     duration=20.0,
@@ -213,24 +218,49 @@ WALK = Scenario(
 
 
 # ------------------------------------------------------------------------------------------------- push
+def legs_gait(speed: float, fans_on_demand: bool) -> dict:
+    """The walker fields of the legs-first gait at ``speed`` (m/s): the legs-only gait (fans asleep until an impulse
+    with ``fans_on_demand``), and when walking its longer double supports and gentle start."""
+    gait = {**LEGS_ONLY_GAIT, "fans_on_demand": fans_on_demand}
+    if speed != 0.0:  # see LEGS_WALKING_DOUBLE_SUPPORT and LEGS_SPEED_RATE
+        gait.update(double_support_time=LEGS_WALKING_DOUBLE_SUPPORT, speed_rate=LEGS_SPEED_RATE)
+    return gait
+
+
+def _check_fans_on_demand(name: str, params: dict) -> None:
+    if params["fans_on_demand"] and not params["thrusters"]:
+        raise ParameterError(f"{name} fans_on_demand needs thrusters=on (the fans it wakes)")
+    if params["fans_on_demand"] and abs(params["speed"]) > LEGS_MAX_SPEED:
+        raise ParameterError(f"{name} fans_on_demand walks on the legs, measured to {LEGS_MAX_SPEED} m/s; speed "
+                             f"{params['speed']!r} m/s needs the fans lifting (fans_on_demand=off)")
+
+
+def _woken(params: dict, walk: Walker) -> dict:
+    """The metric ``fans_woken_s`` with ``fans_on_demand``: when an impulse woke the fans (s; None: never)."""
+    if not params["fans_on_demand"]:
+        return {}
+    return {"fans_woken_s": None if walk.fans_on_time is None else round(walk.fans_on_time, 4)}
+
+
 def build_push(params: dict, seed: int) -> ScenarioSetup:
+    command = np.array([params["speed"], 0.0])  # m/s, world: the walk's velocity the push is judged against
+
     def extra(log, walk, controller) -> dict:
         late = _late(log, 1.0)
         end_speed = float(np.linalg.norm(log.v[late, :2], axis=1).mean())
-        out = {"impulse_ns": params["impulse_ns"], "end_speed_mps": round(end_speed, 4)}
-        if params["fans_on_demand"]:
-            out["fans_woken_s"] = None if walk.fans_on_time is None else round(walk.fans_on_time, 4)
-        return out
+        end_error = float(np.linalg.norm(log.v[late, :2] - command, axis=1).mean())
+        out = {"impulse_ns": params["impulse_ns"], "end_speed_mps": round(end_speed, 4),
+               "end_speed_error_mps": round(end_error, 4)}
+        return {**out, **_woken(params, walk)}
 
     def success(log, m) -> bool:
-        m["recovered"] = (not m["fell"]) and m["end_speed_mps"] < 0.3
+        m["recovered"] = (not m["fell"]) and m["end_speed_error_mps"] < 0.3
         return m["recovered"]
 
-    walker = {"speed": 0.0}
-    if params["fans_on_demand"]:  # the legs' own gait, the fans asleep until the push (Walker's module doc)
-        if not params["thrusters"]:
-            raise ParameterError("push fans_on_demand needs thrusters=on (the fans it wakes)")
-        walker.update(LEGS_ONLY_GAIT, fans_on_demand=True)
+    _check_fans_on_demand("push", params)
+    walker = {"speed": params["speed"]}
+    if params["fans_on_demand"] or not params["thrusters"]:  # the legs' own gait (Walker's module doc)
+        walker.update(legs_gait(params["speed"], params["fans_on_demand"]))
 
     setup = walking_setup(params, seed, walker=walker, thrusters=params["thrusters"], success=success, extra=extra)
     if params["impulse_ns"] > 0:
@@ -246,13 +276,16 @@ PUSH = Scenario(
         Key("impulse_ns", 2.0, "impulse on the base (N s)", 0.0, 20.0),
         Key("direction_deg", 0.0, "direction of the push in the ground plane (deg, 0 forward, 90 left)", -180.0, 180.0),
         Key("push_time", 3.0, "time of the push (s)", 1.0, 30.0),
+        Key("speed", 0.0, "walking speed forward (m/s; 0: in place), the velocity the recovery is judged against",
+            0.0, 1.0),
         Key("thrusters", True, "off: the legs and the capture point alone"),
         Key("fans_on_demand", False, "on (with thrusters): the legs-only gait with the fans idle until the walker sees "
             "the push, then the fans too (metric fans_woken_s)"),
     ),
     build=build_push,
     duration=7.0,
-    success_doc="recovered: no fall, and the base slower than 0.3 m/s over the last second",
+    success_doc="recovered: no fall, and over the last second the base's horizontal velocity within 0.3 m/s of the "
+                "walk's (speed forward; at rest when stepping in place)",
     script="scenarios/push.py",
 )
 
