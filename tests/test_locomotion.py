@@ -376,12 +376,14 @@ def test_walking_with_fans_on_demand_the_legs_walk_and_a_push_wakes_the_fans():
     assert abs(np.mean(r.log.v[r.log.t > 3.0, 0]) - 0.5) <= 0.1  # walking (the mean since the start has its speed-up)
     assert np.all(r.log.thrust < 0.05) and r.metrics["thrust_energy_j"] < 1.0, r.metrics
     params = {"speed": 0.5, "impulse_ns": 3.0, "direction_deg": 0.0, "push_time": 3.0}
-    r = scenarios.run("push", {**params, "fans_on_demand": True}, duration=7.0)
+    # after the push the walk slows to about 0.3 m/s and is back to 0.4 by 7 s (measured: the end error over 6-7 s read
+    # 0.13-0.30 m/s with one MPC solve over budget or none), so the run is 9 s long (0.13 over 8-9 s)
+    r = scenarios.run("push", {**params, "fans_on_demand": True}, duration=9.0)
     m, log = r.metrics, r.log
     _check_common(m)
     assert np.all(log.thrust[log.t < 3.0] < 0.05), log.thrust[log.t < 3.0].max()
     assert 3.0 <= m["fans_woken_s"] <= 3.01 and m["recovered"], m
-    assert np.mean(log.v[log.t > 6.0, 0]) > 0.25  # walking on, not standing
+    assert np.mean(log.v[log.t > 8.0, 0]) > 0.3  # walking on, not standing
     assert not scenarios.run("push", {**params, "thrusters": False}, duration=7.0).metrics["recovered"]
     with pytest.raises(ParameterError, match="fans_on_demand"):
         scenarios.run("walk", {"speed": 1.0, "fans_on_demand": True}, duration=0.1)
