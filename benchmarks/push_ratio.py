@@ -33,11 +33,11 @@ def _use_yaw_rate_gain(gain):
 
 
 def _run(job):
-    fans, impulse, direction, push_time, on_demand, speed = job
+    fans, impulse, direction, push_time, on_demand, speed, after = job
     m = scenarios.run("push", {"impulse_ns": impulse, "thrusters": fans, "direction_deg": direction,
                                "push_time": push_time, "fans_on_demand": fans and on_demand, "speed": speed},
-                      duration=push_time + 4.0).metrics
-    return fans, impulse, direction, push_time, bool(m["recovered"])
+                      duration=push_time + after).metrics
+    return fans, impulse, direction, push_time, bool(m["recovered"]), m["thrust_energy_j"], m.get("fans_awake_s")
 
 
 def main() -> None:
@@ -51,13 +51,14 @@ def main() -> None:
     parser.add_argument("--fans-on-demand", action="store_true",
                         help="the fans' runs step on the legs' gait with the fans idle until the push (fans_on_demand)")
     parser.add_argument("--impulses", default=None, help="comma-separated impulses (N s) for both sides")
+    parser.add_argument("--after", type=float, default=4.0, help="each run lasts this long after its push (s)")
     parser.add_argument("--speed", type=float, default=0.0, help="walking speed forward (m/s; 0: in place)")
     args = parser.parse_args()
     directions = [float(d) for d in args.directions.split(",")]
     times = [float(t) for t in args.times.split(",")]
     sides = (False,) if args.legs_only else (True,) if args.fans_only else (True, False)
     impulses = IMPULSES if args.impulses is None else {f: [float(i) for i in args.impulses.split(",")] for f in (True, False)}
-    jobs = [(f, i, d, t, args.fans_on_demand, args.speed) for f in sides for i in impulses[f] for d in directions for t in times]
+    jobs = [(f, i, d, t, args.fans_on_demand, args.speed, args.after) for f in sides for i in impulses[f] for d in directions for t in times]
     with ProcessPoolExecutor(args.workers, initializer=_use_yaw_rate_gain, initargs=(args.legs_yaw_rate_gain,)) as pool:
         results = list(pool.map(_run, jobs))
     cases = len(directions) * len(times)
@@ -69,8 +70,12 @@ def main() -> None:
         for impulse in impulses[fans]:
             rows = [r for r in results if r[0] == fans and r[1] == impulse]
             ok = sum(r[4] for r in rows)
-            failed = [f"{d:+.0f} deg at {t} s" for _, _, d, t, recovered in rows if not recovered]
-            print(f"{label:14s} {impulse:4.1f} N s: {ok}/{cases} recovered" + (f"  (not: {', '.join(failed)})" if failed else ""))
+            failed = [f"{d:+.0f} deg at {t} s" for _, _, d, t, recovered, *_ in rows if not recovered]
+            energy = sum(r[5] for r in rows) / len(rows) / 1000.0
+            awake = [r[6] for r in rows if r[6] is not None]
+            figures = f"fans {energy:.1f} kJ" + (f", awake {sum(awake) / len(awake):.1f} s" if awake else "") if fans else ""
+            print(f"{label:14s} {impulse:4.1f} N s: {ok}/{cases} recovered" + (f" ({figures}, mean)" if figures else "")
+                  + (f"  (not: {', '.join(failed)})" if failed else ""))
             all_so_far = all_so_far and ok == cases
             most_so_far = most_so_far and ok >= 0.75 * cases
             if all_so_far:

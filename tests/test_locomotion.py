@@ -389,6 +389,29 @@ def test_walking_with_fans_on_demand_the_legs_walk_and_a_push_wakes_the_fans():
         scenarios.run("walk", {"speed": 1.0, "fans_on_demand": True}, duration=0.1)
 
 
+def test_woken_fans_sleep_again_once_the_walk_is_calm():
+    """``fans_sleep_after_s=1``: the woken fans go back to sleep after 1 s of calm. Pushed sideways by 2 N s while
+    walking at 0.5 m/s, the fans wake at the push, wind down within 4 s of it and stay asleep (MuJoCo's fans under 0.05 N
+    over the last 2 s), and the legs walk on without falling. The key is refused without fans on demand."""
+    params = {"speed": 0.5, "impulse_ns": 2.0, "direction_deg": 90.0, "push_time": 3.0, "fans_sleep_after_s": 1.0}
+    r = scenarios.run("push", {**params, "fans_on_demand": True}, duration=9.0)
+    m, log = r.metrics, r.log
+    _check_common(m)
+    assert m["recovered"] and m["fan_wakes"] == 1 and 3.0 <= m["fans_woken_s"] <= 3.01, m
+    assert m["fans_awake_s"] < 4.0, m
+    assert np.max(log.thrust[log.t > 7.0]) < 0.05
+    assert np.mean(log.v[log.t > 7.0, 0]) > 0.35
+    with pytest.raises(ParameterError, match="fans_sleep_after_s"):
+        scenarios.run("push", params, duration=0.1)
+
+
+def test_walker_rejects_a_fans_sleep_without_fans_on_demand():
+    with pytest.raises(ParameterError, match="fans_sleep_after"):
+        WalkerConfig(fans_sleep_after=1.0)
+    with pytest.raises(ParameterError, match="fans_sleep_ramp"):
+        WalkerConfig(fans_on_demand=True, fans_sleep_after=1.0, fans_sleep_ramp=0.0)
+
+
 def test_the_disturbance_observer_does_not_learn_an_impulse():
     """A 1 N s push is a 0.25 m/s velocity step in one tick: a lasting-force observer would read 125 m/s^2 for a
     tick; the walker's estimate must not move, while a small steady residual is still learnt."""

@@ -69,7 +69,10 @@ Each tick :class:`Walker` turns the measured state into :class:`~harpy_wbc.wbc.p
   directions and phases, 4 N s in 6, 6 N s in 2; which case fails moves with details as small as 0.04 N of idle
   thrust), and spend nothing before the push (a 3 N s push over 7 s: 2.2 kJ against 3.8 kJ). Walking
   (``walk --set fans_on_demand=on``, ``push --set speed=0.5``) the legs' walking gait carries the robot up to 0.75 m/s
-  with the fans asleep, and a push wakes them the same way (docs/scenarios/push.md).
+  with the fans asleep, and a push wakes them the same way (docs/scenarios/push.md). With ``fans_sleep_after`` the
+  woken fans sleep again: once the heading-frame velocity error, low-passed over :data:`FANS_CALM_TIME`, has stayed
+  under :data:`FANS_CALM_SPEED` that long, their collective winds down linearly over ``fans_sleep_ramp`` (another
+  impulse wakes them again at once). A fan failure's handler, once it has found one, owns the fans instead.
 * **A gentle start** (``speed_rate``). The speed command can follow ``speed`` at a bounded rate, from 0 at
   ``start_time`` and after any change of ``speed``; the legs alone need it to start walking
   (``harpy_wbc.scenarios.locomotion.LEGS_SPEED_RATE``).
@@ -145,6 +148,12 @@ HALT_STEP_MARGIN = 0.03  # m: stepping toward a stand, the swing foot lands this
 HALT_STEP_REACH = 0.5
 HALT_MAX_STAGGER = 0.08  # m: a stand begins only with the feet this close to side by side (along the heading)
 HALT_FORCE_REGULARIZATION = 1e-1  # standing, the QP's weight on the feet's forces (1e-4 walking), N^-2: see _halt_refs
+# fans on demand, sleeping again: calm is the heading-frame velocity error, low-passed over 0.5 s (about a left-right
+# stride of the legs' gait, so the sway averages out), under 0.1 m/s
+FANS_CALM_TIME = 0.5  # s
+FANS_CALM_SPEED = 0.15  # m/s
+# ... and asleep (with fans_sleep_after), a low-passed error above 0.3 m/s wakes them: the legs are losing the walk
+FANS_WAKE_SPEED = 0.3  # m/s
 SPEED_BIAS_FLOOR = 0.05  # m/s: the speed integral's bound at a zero command (WalkerConfig.speed_bias_fraction)
 PUSH_COLLECTIVE_MARGIN = 1.3  # the gimbal cone is met by chords, and the fans lag: keep this much more lift
 
@@ -223,6 +232,8 @@ class WalkerConfig:
     max_roll: float = 0.3  # rad, ... at most this far
     roll_release_time: float = 0.3  # s: after a fan failure the roll eases back to level over this (0: at once)
     fans_on_demand: bool = False  # the fans idle (no thrust planned or allowed) until the walker sees an impulse (module doc)
+    fans_sleep_after: float | None = None  # s: with fans_on_demand, woken fans sleep again once calm this long (None: never)
+    fans_sleep_ramp: float = 1.0  # s: ... winding their collective down to 0 over this
     step_width: float | None = 0.1  # m, the feet's nominal lateral offset from the CoM; None: the stance's half-width
     double_support_gain: float = 15.0  # 1/s: in double support the CoM accelerates toward the commanded speed
     speed_integral_gain: float = 0.5  # 1/s: the speed handed to the MPC integrates the speed error
@@ -249,6 +260,10 @@ class WalkerConfig:
             raise ParameterError(f"max_roll must be in [0, 0.5] rad, got {self.max_roll!r}")
         if self.speed_rate is not None and not (is_nonnegative_number(self.speed_rate) and self.speed_rate > 0):
             raise ParameterError(f"speed_rate must be None or > 0 m/s^2, got {self.speed_rate!r}")
+        if self.fans_sleep_after is not None and not (self.fans_on_demand and is_nonnegative_number(self.fans_sleep_after)):
+            raise ParameterError(f"fans_sleep_after needs fans_on_demand and must be >= 0 s, got {self.fans_sleep_after!r}")
+        if not (is_nonnegative_number(self.fans_sleep_ramp) and self.fans_sleep_ramp > 0):
+            raise ParameterError(f"fans_sleep_ramp must be > 0 s, got {self.fans_sleep_ramp!r}")
         if not is_nonnegative_number(self.roll_release_time):
             raise ParameterError(f"roll_release_time must be a number >= 0 s, got {self.roll_release_time!r}")
         if not (math.isfinite(self.speed) and abs(self.speed) <= 2.0):
@@ -308,7 +323,12 @@ class Walker:
         self._failure_thrust: float | None = None  # the fans' thrust then (N), where the other fan's ramp starts
         self.speed_command = 0.0  # m/s along the heading: ``speed``, followed at ``speed_rate`` (from 0 at the start)
         self.roll = 0.0  # rad, the torso's roll reference of the last tick (``roll_gain``; heading frame)
-        self.fans_on_time: float | None = None  # s, with ``fans_on_demand``: when an impulse woke the fans
+        self.fans_on_time: float | None = None  # s, with ``fans_on_demand``: when an impulse woke the fans (None: asleep)
+        self.fan_wakes: list[tuple[float, float | None]] = []  # (woken, asleep again or None) per wake, s
+        self._calm_error = np.zeros(2)  # m/s, heading frame: the low-passed velocity error the fans' sleep waits on
+        self._calm_since: float | None = None  # s, since when it has been below FANS_CALM_SPEED
+        self._calm_tick: float | None = None  # s, the last tick it was filtered
+        self._winding: tuple[float, float] | None = None  # (s, N): when the fans began to wind down, and their thrust
         self._failure_roll = 0.0  # rad, ... when the fan failure was found (eased back to level from there)
         self.touchdowns: list[dict] = []  # per touchdown: time, side, planned and actual foot position (m)
         self.liftoffs: list[tuple[float, str]] = []  # per lift-off: time (s), side
@@ -564,9 +584,8 @@ class Walker:
             return
         residual = (velocity - previous[1]) / dt - previous[2]
         if math.hypot(*residual.tolist()) > c.observer_impulse:  # a velocity step: the plan starts from it, no force to learn
-            if self._fans_asleep:  # woken: both fans may be planned again (one that died meanwhile is found next tick)
-                self.fans_on_time = t
-                self.mpc.fan_max[:] = self.lip.max_thrust
+            if c.fans_on_demand:
+                self._wake_fans(t)
             return
         self.disturbance += min(dt / c.observer_time, 1.0) * (residual - self.disturbance)
         self.disturbance[:] = [min(max(x, -3.0), 3.0) for x in self.disturbance.tolist()]
@@ -748,8 +767,8 @@ class Walker:
         # one fan left, stepping: its gimbal's tilt (the QP's yaw and pitch lever) would push the body along, lunges of
         # 0.7-1.2 m/s measured; its horizontal thrust may only decay (the stand, which needs the gimbal, gets it back)
         refs.hold_gimbals = self._failure_time is not None and c.hold_gimbals_on_failure
-        if self._fans_asleep:
-            refs.max_thrust_fraction = 0.0  # ... and the QP lifts nothing
+        if c.fans_on_demand:
+            self._fans_on_demand_refs(t, state, refs)
         push = 0.5 * self.push_force(f[0], f[1])  # N per fan, along the torso's x (level, heading yaw)
         refs.thrust_ref = np.array([[push, f[0]], [push, f[1]]]) + 0.5 * c.relief_thrust * np.array([[0.0, 1.0], [0.0, 1.0]])
         if self.terrain.slope_deg != 0.0:
@@ -790,8 +809,53 @@ class Walker:
 
     @property
     def _fans_asleep(self) -> bool:
-        """With ``fans_on_demand``, before an impulse has woken the fans."""
+        """With ``fans_on_demand``, before an impulse has woken the fans (or after they slept again)."""
         return self.cfg.fans_on_demand and self.fans_on_time is None
+
+    def _wake_fans(self, t: float) -> None:
+        """An impulse or a drift: both fans may be planned again (one that died meanwhile is found next tick); a
+        wind-down stops."""
+        if not (self._fans_asleep or self._winding is not None):  # awake already (a failed fan's zero is kept)
+            return
+        if self._fans_asleep:
+            self.fans_on_time = t
+            self.fan_wakes.append((t, None))
+        self._winding, self._calm_since = None, None
+        self.mpc.fan_max[:] = self.lip.max_thrust
+
+    def _fans_on_demand_refs(self, t: float, state: RobotState, refs: References) -> None:
+        """Fans on demand, each walking tick. The heading-frame velocity error is low-passed over
+        :data:`FANS_CALM_TIME`. Asleep or winding down, an error above :data:`FANS_WAKE_SPEED` wakes the fans (the legs
+        are losing the walk); asleep, the QP lifts nothing. Awake with ``fans_sleep_after``: once the error has stayed
+        under :data:`FANS_CALM_SPEED` that long, the collective winds down linearly over ``fans_sleep_ramp`` from what
+        it was, and the fans are asleep again."""
+        c = self.cfg
+        error = self._to_heading(state.com_velocity[:2]) - np.array([self.speed_command, 0.0])
+        dt = 0.0 if self._calm_tick is None else t - self._calm_tick
+        self._calm_tick = t
+        self._calm_error += min(dt / FANS_CALM_TIME, 1.0) * (error - self._calm_error)
+        speed_error = float(np.linalg.norm(self._calm_error))
+        drifting = speed_error > FANS_WAKE_SPEED and self._failure_time is None
+        if c.fans_sleep_after is not None and drifting:
+            self._wake_fans(t)
+        if self._fans_asleep:
+            refs.max_thrust_fraction = 0.0
+            return
+        if c.fans_sleep_after is None or self._failure_time is not None:  # a failed fan's handler owns the fans
+            return
+        if self._winding is None:
+            calm = speed_error < FANS_CALM_SPEED
+            self._calm_since = (self._calm_since if self._calm_since is not None else t) if calm else None
+            if self._calm_since is not None and t - self._calm_since >= c.fans_sleep_after:
+                self._winding = (t, float(np.sum(state.thrust)))
+        if self._winding is not None:
+            ramp = max(0.0, 1.0 - (t - self._winding[0]) / c.fans_sleep_ramp)
+            self.mpc.fan_max[:] = ramp * self.lip.max_thrust
+            refs.max_thrust_fraction = ramp * self._winding[1] / (self.robot.mass * 9.81) + 1e-3 * ramp
+            if ramp == 0.0:  # asleep again
+                self.fan_wakes[-1] = (self.fan_wakes[-1][0], t)
+                self.fans_on_time, self._winding = None, None
+                refs.max_thrust_fraction = 0.0
 
     def _set_heading(self, heading: float) -> None:
         """The walk's heading (rad, world yaw): its frame and the torso's level reference."""

@@ -182,7 +182,7 @@ def build_walk(params: dict, seed: int) -> ScenarioSetup:
     walker = {"speed": params["speed"], "heading": heading, "com_lowering": lowering}
     _check_fans_on_demand("walk", params)
     if params["fans_on_demand"] or not params["thrusters"]:  # the legs first (Walker's module doc)
-        walker.update(legs_gait(params["speed"], params["fans_on_demand"]))
+        walker.update(legs_gait(params["speed"], params["fans_on_demand"], params["fans_sleep_after_s"]))
     # 0: the gait's own swing (the legs alone need their quicker one: with the fans' 0.25 s they fell within 5 s)
     if params["swing_time"] > 0:
         if params["swing_time"] < 0.2:
@@ -208,6 +208,8 @@ WALK = Scenario(
         Key("thrusters", True, "off: legs and capture point alone (measured to walk 0.1-0.75 m/s; 0.8 m/s falls)"),
         Key("fans_on_demand", False, "on (with thrusters, up to 0.75 m/s): the legs' gait with the fans idle until the "
             "walker sees an impulse, then the fans too (metric fans_woken_s)"),
+        Key("fans_sleep_after_s", 0.0, "with fans_on_demand: once woken, the fans wind down and sleep again after this "
+            "long calm (s; 0: they stay awake; metrics fans_awake_s, fan_wakes)", 0.0, 10.0),
     ),
     build=build_walk,
     duration=20.0,
@@ -218,16 +220,19 @@ WALK = Scenario(
 
 
 # ------------------------------------------------------------------------------------------------- push
-def legs_gait(speed: float, fans_on_demand: bool) -> dict:
+def legs_gait(speed: float, fans_on_demand: bool, sleep_after: float = 0.0) -> dict:
     """The walker fields of the legs-first gait at ``speed`` (m/s): the legs-only gait (fans asleep until an impulse
-    with ``fans_on_demand``), and when walking its longer double supports and gentle start."""
-    gait = {**LEGS_ONLY_GAIT, "fans_on_demand": fans_on_demand}
+    with ``fans_on_demand``, asleep again after ``sleep_after`` s of calm when > 0), and when walking its longer double
+    supports and gentle start."""
+    gait = {**LEGS_ONLY_GAIT, "fans_on_demand": fans_on_demand, "fans_sleep_after": sleep_after if sleep_after > 0 else None}
     if speed != 0.0:  # see LEGS_WALKING_DOUBLE_SUPPORT and LEGS_SPEED_RATE
         gait.update(double_support_time=LEGS_WALKING_DOUBLE_SUPPORT, speed_rate=LEGS_SPEED_RATE)
     return gait
 
 
 def _check_fans_on_demand(name: str, params: dict) -> None:
+    if params["fans_sleep_after_s"] > 0 and not params["fans_on_demand"]:
+        raise ParameterError(f"{name} fans_sleep_after_s needs fans_on_demand=on (the fans it puts back to sleep)")
     if params["fans_on_demand"] and not params["thrusters"]:
         raise ParameterError(f"{name} fans_on_demand needs thrusters=on (the fans it wakes)")
     if params["fans_on_demand"] and abs(params["speed"]) > LEGS_MAX_SPEED:
@@ -239,7 +244,10 @@ def _woken(params: dict, walk: Walker) -> dict:
     """The metric ``fans_woken_s`` with ``fans_on_demand``: when an impulse woke the fans (s; None: never)."""
     if not params["fans_on_demand"]:
         return {}
-    return {"fans_woken_s": None if walk.fans_on_time is None else round(walk.fans_on_time, 4)}
+    end = walk._last_t
+    awake = sum((end if asleep is None else asleep) - woken for woken, asleep in walk.fan_wakes)
+    return {"fans_woken_s": round(walk.fan_wakes[0][0], 4) if walk.fan_wakes else None,
+            "fans_awake_s": round(awake, 4), "fan_wakes": len(walk.fan_wakes)}
 
 
 def build_push(params: dict, seed: int) -> ScenarioSetup:
@@ -260,7 +268,7 @@ def build_push(params: dict, seed: int) -> ScenarioSetup:
     _check_fans_on_demand("push", params)
     walker = {"speed": params["speed"]}
     if params["fans_on_demand"] or not params["thrusters"]:  # the legs' own gait (Walker's module doc)
-        walker.update(legs_gait(params["speed"], params["fans_on_demand"]))
+        walker.update(legs_gait(params["speed"], params["fans_on_demand"], params["fans_sleep_after_s"]))
 
     setup = walking_setup(params, seed, walker=walker, thrusters=params["thrusters"], success=success, extra=extra)
     if params["impulse_ns"] > 0:
@@ -281,6 +289,8 @@ PUSH = Scenario(
         Key("thrusters", True, "off: the legs and the capture point alone"),
         Key("fans_on_demand", False, "on (with thrusters): the legs-only gait with the fans idle until the walker sees "
             "the push, then the fans too (metric fans_woken_s)"),
+        Key("fans_sleep_after_s", 0.0, "with fans_on_demand: once woken, the fans wind down and sleep again after this "
+            "long calm (s; 0: they stay awake; metrics fans_awake_s, fan_wakes)", 0.0, 10.0),
     ),
     build=build_push,
     duration=7.0,
