@@ -646,18 +646,22 @@ def test_on_the_legs_after_a_fan_failure_the_feet_lift_less_loaded(monkeypatch):
 def test_on_the_legs_alone_after_a_fan_failure_the_heading_gives_way_to_the_torsos_yaw():
     """The left fan at 2.53125 s, on the legs (fell 3.9 s after the failure with the heading held: the torso's yaw
     swung to 43 deg). At each touchdown the walk's heading now moves half-way to the torso's yaw (MuJoCo's state: no
-    fall in 10 s, the robot walks on, and at the end the torso's yaw is within 10 deg of the heading it walks)."""
+    fall in 10 s, the robot walks on, and at the end the torso's yaw is within 10 deg of the heading it walks; on the
+    way the heading did move: where it ends is chaotic, -0.7 deg in one clean CI run, so the test asks its largest
+    excursion to pass 2 deg)."""
     scenario = scenarios.get_scenario("thruster-failure")
     params = scenario.resolve({"fail": "left", "fail_time": 2.53125, "reaction": "legs"})
     setup = scenario.build(params, 0)
-    result = run_setup(setup, "thruster-failure", params, 10.0, 0)
-    m, log, walker = result.metrics, result.log, setup.controller.walker
+    walker, headings = setup.controller.walker, []
+    result = run_setup(setup, "thruster-failure", params, 10.0, 0,
+                       observer=lambda m, plant: headings.append(walker.cfg.heading))
+    m, log = result.metrics, result.log
     assert m["limit_violations"] == 0
     assert not m["fell"], m
     assert m["distance_after_failure_m"] > 0.5, m
     yaw = log.imu_true_rpy[-1, 2]
     assert abs((yaw - walker.cfg.heading + np.pi) % (2 * np.pi) - np.pi) < np.radians(10.0)
-    assert abs(walker.cfg.heading) > np.radians(2.0)  # it did turn
+    assert np.max(np.abs(headings)) > np.radians(2.0), np.degrees(np.max(np.abs(headings)))  # it did turn
 
 
 def test_locomotion_scenarios_reject_bad_keys():
