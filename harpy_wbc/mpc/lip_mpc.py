@@ -52,6 +52,31 @@ from harpy_wbc.reduced.lip import ThrusterLip
 PLUGINS = ("daqp", "osqp", "proxqp", "qpoases", "hpipm")
 
 
+BUDGET_ENV = "HARPY_WBC_MPC_BUDGET_S"
+REALTIME_BUDGET = 0.01  # s: a solve that takes longer than the 10 ms re-plan period is not used
+
+
+def default_budget() -> float:
+    """The MPC's solve budget (s): :data:`REALTIME_BUDGET`, or the environment's ``HARPY_WBC_MPC_BUDGET_S``.
+
+    The budget is wall clock, so with it a closed loop's outcome depends on the machine's load: a solve past 10 ms
+    falls back to the capture-point law, and one fallback at the wrong tick can decide a push at the edge. The tests
+    (``tests/conftest.py``) and comparisons that must be reproducible set a budget no solve reaches; the real-time
+    figures are the benchmarks' to measure."""
+    import os
+
+    value = os.environ.get(BUDGET_ENV)
+    if value is None:
+        return REALTIME_BUDGET
+    try:
+        budget = float(value)
+    except ValueError:
+        budget = float("nan")
+    if not (math.isfinite(budget) and budget > 0):
+        raise ParameterError(f"{BUDGET_ENV} must be a number of seconds > 0, got {value!r}")
+    return budget
+
+
 @dataclass
 class MpcConfig:
     """Horizon, weights and limits of the LIP MPC (SI units)."""
@@ -77,7 +102,7 @@ class MpcConfig:
     min_normal_force: float = 5.0  # N, the feet keep at least this (no flight)
     max_collective_fraction: float = 1.0  # the fans may carry at most this fraction of the weight
     min_collective_fraction: float = 0.0  # ... and at least this one (e.g. for the gimbals to push forward)
-    budget_s: float = 0.01
+    budget_s: float = field(default_factory=lambda: default_budget())  # s: a solve past this falls back (see default_budget)
     lateral_gait_offset: bool = True  # the terminal capture target is the steady lateral gait's, not a stop
 
     def __post_init__(self):
