@@ -8,7 +8,9 @@ alone; then the largest impulse recovered in every case and in most cases (at le
 
 ``--fans-on-demand`` runs the fans' side on the legs' gait with the fans idle until the push (the push's
 ``fans_on_demand`` key). ``--speed 0.5`` pushes a walk at 0.5 m/s instead of stepping in place (recovered: back within
-0.3 m/s of the walk's velocity). ``--legs-yaw-rate-gain 3`` runs the legs alone with the yaw-rate law of the fan-failure reactions (session 7), and
+0.3 m/s of the walk's velocity); ``--fans-sleep-after 1`` lets the woken fans sleep again; ``--deterministic`` keeps
+the machine's load out of the counts (without it an MPC solve past its 10 ms budget falls back, and 32-case counts
+moved by 2-4 with two runs sharing the cores). ``--legs-yaw-rate-gain 3`` runs the legs alone with the yaw-rate law of the fan-failure reactions (session 7), and
 ``--directions``, ``--times``, ``--legs-only``, ``--fans-only`` widen or narrow the set: the docs' 64-case comparison is the 1 and 2 N s rows
 of ``--legs-only --directions -135,-90,-45,0,45,90,135,180 --times 3.0,3.075,3.15,3.225``, each gain.
 """
@@ -16,6 +18,7 @@ of ``--legs-only --directions -135,-90,-45,0,45,90,135,180 --times 3.0,3.075,3.1
 from __future__ import annotations
 
 import argparse
+import os
 from concurrent.futures import ProcessPoolExecutor
 
 from harpy_wbc import scenarios
@@ -33,9 +36,10 @@ def _use_yaw_rate_gain(gain):
 
 
 def _run(job):
-    fans, impulse, direction, push_time, on_demand, speed, after = job
+    fans, impulse, direction, push_time, on_demand, speed, after, sleep = job
     m = scenarios.run("push", {"impulse_ns": impulse, "thrusters": fans, "direction_deg": direction,
-                               "push_time": push_time, "fans_on_demand": fans and on_demand, "speed": speed},
+                               "push_time": push_time, "fans_on_demand": fans and on_demand, "speed": speed,
+                               "fans_sleep_after_s": sleep if fans and on_demand else 0.0},
                       duration=push_time + after).metrics
     return fans, impulse, direction, push_time, bool(m["recovered"]), m["thrust_energy_j"], m.get("fans_awake_s")
 
@@ -51,14 +55,19 @@ def main() -> None:
     parser.add_argument("--fans-on-demand", action="store_true",
                         help="the fans' runs step on the legs' gait with the fans idle until the push (fans_on_demand)")
     parser.add_argument("--impulses", default=None, help="comma-separated impulses (N s) for both sides")
+    parser.add_argument("--fans-sleep-after", type=float, default=0.0, help="with --fans-on-demand: the fans sleep again after this calm (s)")
+    parser.add_argument("--deterministic", action="store_true", help="no MPC solve is cut short by its wall-clock budget "
+                        "(HARPY_WBC_MPC_BUDGET_S=10): the counts do not move with the machine's load")
     parser.add_argument("--after", type=float, default=4.0, help="each run lasts this long after its push (s)")
     parser.add_argument("--speed", type=float, default=0.0, help="walking speed forward (m/s; 0: in place)")
     args = parser.parse_args()
+    if args.deterministic:  # read by the workers' MpcConfig (harpy_wbc.mpc.lip_mpc.default_budget)
+        os.environ["HARPY_WBC_MPC_BUDGET_S"] = "10"
     directions = [float(d) for d in args.directions.split(",")]
     times = [float(t) for t in args.times.split(",")]
     sides = (False,) if args.legs_only else (True,) if args.fans_only else (True, False)
     impulses = IMPULSES if args.impulses is None else {f: [float(i) for i in args.impulses.split(",")] for f in (True, False)}
-    jobs = [(f, i, d, t, args.fans_on_demand, args.speed, args.after) for f in sides for i in impulses[f] for d in directions for t in times]
+    jobs = [(f, i, d, t, args.fans_on_demand, args.speed, args.after, args.fans_sleep_after) for f in sides for i in impulses[f] for d in directions for t in times]
     with ProcessPoolExecutor(args.workers, initializer=_use_yaw_rate_gain, initargs=(args.legs_yaw_rate_gain,)) as pool:
         results = list(pool.map(_run, jobs))
     cases = len(directions) * len(times)
