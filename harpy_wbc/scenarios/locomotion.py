@@ -279,7 +279,7 @@ def build_push(params: dict, seed: int) -> ScenarioSetup:
 
 PUSH = Scenario(
     name="push",
-    summary="walking in place, an impulse on the base; thrusters on (with the legs) or off (legs and capture point)",
+    summary="walking in place (or at speed), an impulse on the base; thrusters on (with the legs) or off (legs and capture point)",
     keys=(
         Key("impulse_ns", 2.0, "impulse on the base (N s)", 0.0, 20.0),
         Key("direction_deg", 0.0, "direction of the push in the ground plane (deg, 0 forward, 90 left)", -180.0, 180.0),
