@@ -17,6 +17,7 @@ by a cell or two.
 from __future__ import annotations
 
 import argparse
+import os
 from concurrent.futures import ProcessPoolExecutor
 
 from harpy_wbc import scenarios
@@ -38,7 +39,11 @@ def main() -> None:
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="another scenario key")
     parser.add_argument("--detail", action="store_true",
                         help="a fall's cell also says whether it stood first: 'stood 1.9 s, fell 3.3 s' or 'never stood'")
+    parser.add_argument("--deterministic", action="store_true", help="no MPC solve cut short by its wall-clock budget "
+                        "(HARPY_WBC_MPC_BUDGET_S=10): the counts do not move with the machine's load")
     args = parser.parse_args()
+    if args.deterministic:  # read by the workers' MpcConfig (harpy_wbc.mpc.lip_mpc.default_budget)
+        os.environ["HARPY_WBC_MPC_BUDGET_S"] = "10"
     extra = dict(item.split("=", 1) for item in args.set)
     reactions = tuple(args.reactions.split(","))
     times = tuple(float(t) for t in args.times.split(","))
