@@ -149,7 +149,7 @@ HALT_STEP_REACH = 0.5
 HALT_MAX_STAGGER = 0.08  # m: a stand begins only with the feet this close to side by side (along the heading)
 HALT_FORCE_REGULARIZATION = 1e-1  # standing, the QP's weight on the feet's forces (1e-4 walking), N^-2: see _halt_refs
 # fans on demand, sleeping again: calm is the heading-frame velocity error, low-passed over 0.5 s (about a left-right
-# stride of the legs' gait, so the sway averages out), under 0.1 m/s
+# stride of the legs' gait, so the sway averages out), under 0.15 m/s
 FANS_CALM_TIME = 0.5  # s
 FANS_CALM_SPEED = 0.15  # m/s
 # ... and asleep (with fans_sleep_after), a low-passed error above 0.3 m/s wakes them: the legs are losing the walk
@@ -323,8 +323,7 @@ class Walker:
         self._failure_thrust: float | None = None  # the fans' thrust then (N), where the other fan's ramp starts
         self.speed_command = 0.0  # m/s along the heading: ``speed``, followed at ``speed_rate`` (from 0 at the start)
         self.roll = 0.0  # rad, the torso's roll reference of the last tick (``roll_gain``; heading frame)
-        self.fans_on_time: float | None = None  # s, with ``fans_on_demand``: when an impulse woke the fans (None: asleep)
-        self.fan_wakes: list[tuple[float, float | None]] = []  # (woken, asleep again or None) per wake, s
+        self.fan_wakes: list[tuple[float, float | None]] = []  # with ``fans_on_demand``: (woken, asleep again or None), s
         self._calm_error = np.zeros(2)  # m/s, heading frame: the low-passed velocity error the fans' sleep waits on
         self._calm_since: float | None = None  # s, since when it has been below FANS_CALM_SPEED
         self._calm_tick: float | None = None  # s, the last tick it was filtered
@@ -810,7 +809,11 @@ class Walker:
     @property
     def _fans_asleep(self) -> bool:
         """With ``fans_on_demand``, before an impulse has woken the fans (or after they slept again)."""
-        return self.cfg.fans_on_demand and self.fans_on_time is None
+        return self.cfg.fans_on_demand and not (self.fan_wakes and self.fan_wakes[-1][1] is None)
+
+    def fans_awake_time(self) -> float:
+        """With ``fans_on_demand``: how long (s) the fans have been awake, up to the last tick."""
+        return sum((self._last_t if asleep is None else asleep) - woken for woken, asleep in self.fan_wakes)
 
     def _wake_fans(self, t: float) -> None:
         """An impulse or a drift: both fans may be planned again (one that died meanwhile is found next tick); a
@@ -818,7 +821,6 @@ class Walker:
         if not (self._fans_asleep or self._winding is not None):  # awake already (a failed fan's zero is kept)
             return
         if self._fans_asleep:
-            self.fans_on_time = t
             self.fan_wakes.append((t, None))
         self._winding, self._calm_since = None, None
         self.mpc.fan_max[:] = self.lip.max_thrust
@@ -830,14 +832,14 @@ class Walker:
         under :data:`FANS_CALM_SPEED` that long, the collective winds down linearly over ``fans_sleep_ramp`` from what
         it was, and the fans are asleep again."""
         c = self.cfg
-        error = self._to_heading(state.com_velocity[:2]) - np.array([self.speed_command, 0.0])
-        dt = 0.0 if self._calm_tick is None else t - self._calm_tick
-        self._calm_tick = t
-        self._calm_error += min(dt / FANS_CALM_TIME, 1.0) * (error - self._calm_error)
-        speed_error = float(np.linalg.norm(self._calm_error))
-        drifting = speed_error > FANS_WAKE_SPEED and self._failure_time is None
-        if c.fans_sleep_after is not None and drifting:
-            self._wake_fans(t)
+        if c.fans_sleep_after is not None:  # the error only the sleep and its drift wake read
+            error = self._to_heading(state.com_velocity[:2]) - np.array([self.speed_command, 0.0])
+            dt = 0.0 if self._calm_tick is None else t - self._calm_tick
+            self._calm_tick = t
+            self._calm_error += min(dt / FANS_CALM_TIME, 1.0) * (error - self._calm_error)
+            speed_error = float(np.linalg.norm(self._calm_error))
+            if speed_error > FANS_WAKE_SPEED and self._failure_time is None:  # drifting
+                self._wake_fans(t)
         if self._fans_asleep:
             refs.max_thrust_fraction = 0.0
             return
@@ -854,7 +856,7 @@ class Walker:
             refs.max_thrust_fraction = ramp * self._winding[1] / (self.robot.mass * 9.81) + 1e-3 * ramp
             if ramp == 0.0:  # asleep again
                 self.fan_wakes[-1] = (self.fan_wakes[-1][0], t)
-                self.fans_on_time, self._winding = None, None
+                self._winding = None
                 refs.max_thrust_fraction = 0.0
 
     def _set_heading(self, heading: float) -> None:

@@ -40,6 +40,7 @@ plan for that tick (step to ``xi - (p' - p)``, hold the thrust) and counts it in
 from __future__ import annotations
 
 import math
+import os
 import time
 from dataclasses import dataclass, field
 
@@ -63,8 +64,6 @@ def default_budget() -> float:
     falls back to the capture-point law, and one fallback at the wrong tick can decide a push at the edge. The tests
     (``tests/conftest.py``) and comparisons that must be reproducible set a budget no solve reaches; the real-time
     figures are the benchmarks' to measure."""
-    import os
-
     value = os.environ.get(BUDGET_ENV)
     if value is None:
         return REALTIME_BUDGET
@@ -102,7 +101,7 @@ class MpcConfig:
     min_normal_force: float = 5.0  # N, the feet keep at least this (no flight)
     max_collective_fraction: float = 1.0  # the fans may carry at most this fraction of the weight
     min_collective_fraction: float = 0.0  # ... and at least this one (e.g. for the gimbals to push forward)
-    budget_s: float = field(default_factory=lambda: default_budget())  # s: a solve past this falls back (see default_budget)
+    budget_s: float = field(default_factory=default_budget)  # s: a solve past this falls back (see default_budget)
     lateral_gait_offset: bool = True  # the terminal capture target is the steady lateral gait's, not a stop
 
     def __post_init__(self):

@@ -179,10 +179,7 @@ def build_walk(params: dict, seed: int) -> ScenarioSetup:
     # of CoM height all did)
     lowering = WALK_LOWERING_PER_SPEED * max(abs(params["speed"]) - 0.5, 0.0)
     share = walk_thrust_share(params["thrust_share"], params["speed"])
-    walker = {"speed": params["speed"], "heading": heading, "com_lowering": lowering}
-    _check_fans_on_demand("walk", params)
-    if params["fans_on_demand"] or not params["thrusters"]:  # the legs first (Walker's module doc)
-        walker.update(legs_gait(params["speed"], params["fans_on_demand"], params["fans_sleep_after_s"]))
+    walker = {"speed": params["speed"], "heading": heading, "com_lowering": lowering, **_legs_first("walk", params)}
     # 0: the gait's own swing (the legs alone need their quicker one: with the fans' 0.25 s they fell within 5 s)
     if params["swing_time"] > 0:
         if params["swing_time"] < 0.2:
@@ -230,7 +227,10 @@ def legs_gait(speed: float, fans_on_demand: bool, sleep_after: float = 0.0) -> d
     return gait
 
 
-def _check_fans_on_demand(name: str, params: dict) -> None:
+def _legs_first(name: str, params: dict) -> dict:
+    """The walker fields of scenario ``name`` (walk, push) from its keys ``thrusters``, ``fans_on_demand``,
+    ``fans_sleep_after_s`` and ``speed``: :func:`legs_gait` for the legs alone or the fans on demand, none with the fans
+    lifting; a combination that cannot run is refused by name."""
     if params["fans_sleep_after_s"] > 0 and not params["fans_on_demand"]:
         raise ParameterError(f"{name} fans_sleep_after_s needs fans_on_demand=on (the fans it puts back to sleep)")
     if params["fans_on_demand"] and not params["thrusters"]:
@@ -238,16 +238,18 @@ def _check_fans_on_demand(name: str, params: dict) -> None:
     if params["fans_on_demand"] and abs(params["speed"]) > LEGS_MAX_SPEED:
         raise ParameterError(f"{name} fans_on_demand walks on the legs, measured to {LEGS_MAX_SPEED} m/s; speed "
                              f"{params['speed']!r} m/s needs the fans lifting (fans_on_demand=off)")
+    if params["fans_on_demand"] or not params["thrusters"]:  # the legs first (Walker's module doc)
+        return legs_gait(params["speed"], params["fans_on_demand"], params["fans_sleep_after_s"])
+    return {}
 
 
 def _woken(params: dict, walk: Walker) -> dict:
-    """The metric ``fans_woken_s`` with ``fans_on_demand``: when an impulse woke the fans (s; None: never)."""
+    """With ``fans_on_demand``, the metrics ``fans_woken_s`` (the first wake, s; None: never), ``fans_awake_s`` and
+    ``fan_wakes``."""
     if not params["fans_on_demand"]:
         return {}
-    end = walk._last_t
-    awake = sum((end if asleep is None else asleep) - woken for woken, asleep in walk.fan_wakes)
     return {"fans_woken_s": round(walk.fan_wakes[0][0], 4) if walk.fan_wakes else None,
-            "fans_awake_s": round(awake, 4), "fan_wakes": len(walk.fan_wakes)}
+            "fans_awake_s": round(walk.fans_awake_time(), 4), "fan_wakes": len(walk.fan_wakes)}
 
 
 def build_push(params: dict, seed: int) -> ScenarioSetup:
@@ -265,10 +267,7 @@ def build_push(params: dict, seed: int) -> ScenarioSetup:
         m["recovered"] = (not m["fell"]) and m["end_speed_error_mps"] < 0.3
         return m["recovered"]
 
-    _check_fans_on_demand("push", params)
-    walker = {"speed": params["speed"]}
-    if params["fans_on_demand"] or not params["thrusters"]:  # the legs' own gait (Walker's module doc)
-        walker.update(legs_gait(params["speed"], params["fans_on_demand"], params["fans_sleep_after_s"]))
+    walker = {"speed": params["speed"], **_legs_first("push", params)}
 
     setup = walking_setup(params, seed, walker=walker, thrusters=params["thrusters"], success=success, extra=extra)
     if params["impulse_ns"] > 0:
