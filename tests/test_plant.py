@@ -104,6 +104,34 @@ def test_thrust_lag_and_failure(robot):
     assert m.thrust[1] <= robot.params.thruster.max_thrust and m.thrust[0] == 0.0
 
 
+def test_the_gimbal_servo_turns_the_thrust_at_its_rate(robot):
+    """A gimbal commanded to its stop at once turns toward it at ``gimbal_rate``: after ``n`` control periods the
+    thrust (MuJoCo's applied force) is tilted ``min(n rate dt, range)`` from the fan's axis; a non-finite command
+    holds it."""
+    plant = HarpyPlant(PlantConfig(imu_noise=QUIET), robot)
+    _lifted(plant)
+    th = robot.params.thruster
+    dt = plant.config.control_dt
+    plant.set_thrust_state([2.0, 2.0])
+    cmd = _hold(plant, [2.0, 2.0])
+    cmd.gimbal = np.array([th.gimbal_range, -th.gimbal_range])
+    for n in range(1, 40):
+        plant.step(cmd)
+        force = plant.data.xfrc_applied[plant._thruster_body[0], :3]
+        axis = plant.data.xmat[plant._thruster_body[0]].reshape(3, 3)
+        local = axis.T @ force  # in the fan's frame: (T sin g, 0, T cos g)
+        expected = min(n * th.gimbal_rate * dt, th.gimbal_range)
+        assert math.atan2(local[0], local[2]) == pytest.approx(expected, abs=1e-4)  # (the body turns a little in a step)
+        np.testing.assert_allclose(plant.thrusters.gimbal, [expected, -expected], atol=1e-12)
+    cmd.gimbal = np.array([np.nan, 0.0])
+    plant.step(cmd)
+    assert plant.thrusters.gimbal[0] == pytest.approx(th.gimbal_range)
+    assert plant.thrusters.gimbal[1] == pytest.approx(-th.gimbal_range + th.gimbal_rate * dt)
+    with pytest.raises(ParameterError, match="gimbal rate"):
+        from harpy_wbc.sim.thrusters import ThrusterBank
+        ThrusterBank(53.0, 0.1, 0.5, gimbal_rate=0.0)
+
+
 def test_impulse_changes_momentum_by_its_value(plant):
     _lifted(plant)
     plant._impulses.clear()

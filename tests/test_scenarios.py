@@ -101,6 +101,20 @@ def test_torque_commands_out_of_limit_or_nan_are_counted():
     assert command_violations(command, setup) == 3 + 1 + 1  # 9, -9 and NaN N m; 60 N; an infinite gimbal
 
 
+def test_a_gimbal_turned_faster_than_its_servo_is_counted():
+    """A gimbal asked to move more than ``gimbal_rate`` x the control period from the previous command is a limit
+    violation (the plant's servo would not follow it); within it, none."""
+    scenario = scenarios.get_scenario("walk")
+    setup = scenario.build(scenario.resolve({}), 0)
+    step = setup.plant.robot.params.thruster.gimbal_rate * setup.plant.config.control_dt
+    previous = Command(joint_position=np.zeros(6), gimbal=np.array([0.1, -0.2]))
+    for change, count in ((0.99, 0), (1.01, 1), (-1.5, 1)):
+        command = Command(joint_position=np.zeros(6), gimbal=previous.gimbal + np.array([change * step, 0.0]))
+        assert command_violations(command, setup, previous) == count
+    both = Command(joint_position=np.zeros(6), gimbal=np.array([0.1 + 2 * step, -0.2 - 2 * step]))
+    assert command_violations(both, setup, previous) == 2 and command_violations(both, setup) == 0
+
+
 def test_bad_scenario_inputs_are_named():
     with pytest.raises(ParameterError, match="unknown scenario 'fly'"):
         scenarios.run("fly")

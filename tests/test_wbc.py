@@ -371,6 +371,40 @@ def test_held_gimbals_let_the_horizontal_thrust_only_decay(robot, native):
         WbcConfig(gimbal_hold_slew=-1.0)
 
 
+@pytest.mark.parametrize("native", [False, True])
+def test_the_thrust_turns_no_faster_than_the_gimbal_servo(robot, native):
+    """With the gimbals' angles now (``gimbal_prev``), a plan asking each fan for a tilt far from them gets at most
+    ``gimbal_rate dt`` of turn this tick: the thrust's direction and the gimbal command stay in that wedge (and inside
+    the range at a stop); without ``gimbal_prev`` the whole cone is open. A fan with no thrust turns toward 0."""
+    state = RobotState(robot, native=None if native else False).update(robot.q_neutral, np.zeros(robot.model.nv))
+    config = WbcConfig()
+    config.weights = dict(config.weights, thrust_tracking=100.0)
+    builder = WbcBuilder(robot, config, native=None if native else False)
+    th = robot.params.thruster
+    step = th.gimbal_rate * config.dt
+    prev_angle = np.array([0.1, th.gimbal_range - 0.5 * step])
+    prev = 10.0 * np.column_stack([np.sin(prev_angle), np.cos(prev_angle)])
+    want = 10.0 * np.array([[math.sin(-0.4), math.cos(-0.4)], [math.sin(0.6), math.cos(0.6)]])  # far off, past the stop
+    refs = References(com=state.com.copy(), posture=robot.q_neutral, thrust_prev=prev, thrust_ref=want,
+                      gimbal_prev=prev_angle)
+    sol = WbcSolver().solve(builder.build(state, refs))
+    assert sol.ok, sol.diagnosis
+    angle = np.arctan2(sol.thrust[:, 0], sol.thrust[:, 1])
+    lo = np.maximum(prev_angle - step, -th.gimbal_range)
+    hi = np.minimum(prev_angle + step, th.gimbal_range)
+    assert np.all(angle >= lo - 1e-6) and np.all(angle <= hi + 1e-6), (angle, lo, hi)
+    assert angle[0] == pytest.approx(lo[0], abs=1e-4) and angle[1] == pytest.approx(hi[1], abs=1e-4)  # as far as it can
+    np.testing.assert_allclose(sol.gimbal, angle, atol=1e-6)
+    refs.gimbal_prev = None
+    free = WbcSolver().solve(builder.build(state, refs))
+    assert free.ok and np.abs(np.arctan2(free.thrust[0, 0], free.thrust[0, 1]) - 0.1) > 3 * step, free.thrust
+    idle = References(com=state.com.copy(), posture=robot.q_neutral, gimbal_prev=np.array([0.3, -0.3]),
+                      max_thrust_fraction=0.0)  # (fans asleep)
+    sol = WbcSolver().solve(builder.build(state, idle))
+    assert sol.ok and np.all(np.abs(sol.thrust) < 1e-3), sol.thrust
+    np.testing.assert_allclose(sol.gimbal, [0.3 - step, -0.3 + step], atol=1e-9)
+
+
 def test_a_foot_in_the_air_stays_on_its_spring_stop(robot):
     """The stop force may hold the swing foot's spring on its preload stop, never push it off it."""
     state = RobotState(robot).update(robot.q_neutral, np.zeros(robot.model.nv))

@@ -53,7 +53,7 @@ _REQUIRED: dict[tuple[str, str], tuple[int, bool]] = {
     **{("ankle_spring", k): (0, True) for k in ("stiffness", "damping", "preload", "stroke")},
     **{
         ("thruster", k): (0, True)
-        for k in ("max_thrust", "time_constant", "gimbal_range", "exhaust_velocity",
+        for k in ("max_thrust", "time_constant", "gimbal_range", "gimbal_rate", "exhaust_velocity",
                   "esc_current_limit", "esc_voltage", "figure_of_merit", "air_density")
     },
     ("thruster", "min_thrust"): (0, False),

@@ -28,8 +28,9 @@ class RunResult:
     setup: ScenarioSetup
 
 
-def command_violations(command: Command, setup: ScenarioSetup) -> int:
-    """How many entries of ``command`` are outside the robot's limits or not finite."""
+def command_violations(command: Command, setup: ScenarioSetup, previous: Command | None = None) -> int:
+    """How many entries of ``command`` are outside the robot's limits or not finite; with the ``previous`` command,
+    also each gimbal asked to turn faster than its servo can (``thruster.gimbal_rate``)."""
     plant = setup.plant
     robot = plant.robot
     p = robot.params
@@ -45,7 +46,11 @@ def command_violations(command: Command, setup: ScenarioSetup) -> int:
     low, high = p.thruster.min_thrust - 1e-9, p.thruster.max_thrust + 1e-9
     count += sum(not low <= x <= high for x in np.asarray(command.thrust, dtype=float).tolist())
     limit = p.thruster.gimbal_range + 1e-9
-    count += sum(not abs(x) <= limit for x in np.asarray(command.gimbal, dtype=float).tolist())
+    gimbal = np.asarray(command.gimbal, dtype=float)
+    count += sum(not abs(x) <= limit for x in gimbal.tolist())
+    if previous is not None:
+        step = p.thruster.gimbal_rate * plant.config.control_dt + 1e-9
+        count += sum(not abs(x) <= step for x in (gimbal - np.asarray(previous.gimbal, dtype=float)).tolist())
     return count
 
 
@@ -76,7 +81,7 @@ def run_setup(setup: ScenarioSetup, scenario: str, params: dict, duration: float
         t0 = time.perf_counter()
         command = controller(measurement)
         tick_us = (time.perf_counter() - t0) * 1e6
-        violations += command_violations(command, setup)
+        violations += command_violations(command, setup, previous)
         command = _sanitize(command, previous)
         previous = command
         measurement = plant.step(command)

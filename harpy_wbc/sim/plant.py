@@ -173,7 +173,7 @@ class HarpyPlant:
         self.data = mujoco.MjData(self.model)
         p = self.robot.params.thruster
         tau = p.time_constant if self.config.thruster_time_constant is None else self.config.thruster_time_constant
-        self.thrusters = ThrusterBank(p.max_thrust, tau, p.gimbal_range, p.min_thrust)
+        self.thrusters = ThrusterBank(p.max_thrust, tau, p.gimbal_range, p.min_thrust, p.gimbal_rate)
         self.imu = ImuSensor(self.config.imu_noise, self.config.seed)
         self.substeps = int(round(self.config.control_dt / self.config.physics_dt))
         m = self.model
@@ -223,6 +223,7 @@ class HarpyPlant:
                 d.qvel[0:3] = rot.reshape(3, 3) @ v[0:3]  # MuJoCo: world linear velocity
                 d.qvel[3:6] = v[3:6]  # both: angular velocity in the base frame
         self.thrusters.thrust[:] = 0.0
+        self.thrusters.gimbal[:] = 0.0
         self._command = Command(joint_position=self.actuated_positions())
         self._apply_command(self._command)
         mujoco.mj_forward(self.model, self.data)
@@ -262,8 +263,9 @@ class HarpyPlant:
         for _ in range(self.substeps):
             d.xfrc_applied[:] = 0.0
             thrust = self.thrusters.step(command.thrust, d.time, dt)
+            gimbal = self.thrusters.step_gimbal(command.gimbal, dt)
             for i, body in enumerate(self._thruster_body):
-                direction = self.thrusters.direction(d.xmat[body].reshape(3, 3), command.gimbal[i])
+                direction = self.thrusters.direction(d.xmat[body].reshape(3, 3), gimbal[i])
                 d.xfrc_applied[body, :3] = thrust[i] * direction
             tick = int(round(d.time / dt))
             for t_imp, impulse in self._impulses:

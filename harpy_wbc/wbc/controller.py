@@ -131,6 +131,7 @@ class WbcController:
             refs = self.governor(m.t, state, refs)
         (t_l, t_r), (g_l, g_r) = magnitude.tolist(), self._gimbal.tolist()
         refs.thrust_prev = np.array([[t_l * math.sin(g_l), t_l * math.cos(g_l)], [t_r * math.sin(g_r), t_r * math.cos(g_r)]])
+        refs.gimbal_prev = self._gimbal  # the servos' angles now: this tick's thrust turns at most gimbal_rate dt from them
         t2 = perf_counter()
         problem = self.builder.build(state, refs)
         t3 = perf_counter()

@@ -150,6 +150,9 @@ class References:
         contact: per side, contact weight alpha in [0, 1] (0 = swing foot, 1 = full contact).
         contact_rotation: per side, rotation of the contact frame (z = ground normal); None: flat ground.
         thrust_prev: per thruster, the (t_x, t_z) thrust acting now (N).
+        gimbal_prev: per thruster, the gimbal's angle now (rad), or None. The gimbals are servos that turn at most
+            ``thruster.gimbal_rate``, so this tick's thrust direction is kept within ``gimbal_rate dt`` of it (None:
+            anywhere in the gimbal cone, as for a first tick).
         thrust_ref: per thruster, a (t_x, t_z) thrust plan to track (the MPC's), or None.
         max_thrust_fraction: this tick's cap on the fans' share of the weight with a foot down (None: the config's).
         thrust_effort: this tick's ``thrust_effort`` weight (None: the config's), e.g. lower in a flight phase.
@@ -175,6 +178,7 @@ class References:
     contact: dict = field(default_factory=lambda: {"left": 1.0, "right": 1.0})
     contact_rotation: dict | None = None
     thrust_prev: np.ndarray = field(default_factory=lambda: np.zeros((2, 2)))
+    gimbal_prev: np.ndarray | None = None
     thrust_ref: np.ndarray | None = None
     max_thrust_fraction: float | None = None
     thrust_effort: float | None = None
@@ -218,10 +222,12 @@ class WbcProblem:
     glo: np.ndarray | None = None
     gup: np.ndarray | None = None
     native: tuple | None = None  # (the C++ builder that wrote these buffers, them): it solves them in place
+    gimbal_bounds: np.ndarray | None = None  # per fan, the [lowest, highest] gimbal angle reachable this tick (rad)
 
 
 _EYE = np.eye(3)
 _UP = np.array([0.0, 1.0])
+GIMBAL_WEDGE_MIN_THRUST = 0.5  # N: a fan making less is given the whole gimbal cone (see WbcBuilder._gimbal_wedge)
 BIG = 1e20  # stands for infinity in bounds (proxsuite and daqp both take it)
 
 
@@ -259,6 +265,9 @@ class WbcBuilder:
         th = p.thruster
         self.t_max = th.max_thrust
         self.gimbal = th.gimbal_range if self.config.use_gimbal else 0.0
+        self.gimbal_step = th.gimbal_rate * self.config.dt  # rad: how far a gimbal turns in one tick
+        self._tan_gimbal = math.tan(self.gimbal)
+        self._gimbal_bounds = np.array([[-self.gimbal, self.gimbal]] * 2)
         tau = th.time_constant
         dt = self.config.dt
         # the fans' first-order lag over one tick with a constant command: T_next = beta T_now + (1 - beta) T_cmd.
@@ -471,7 +480,9 @@ class WbcBuilder:
         if f_reg is not None and not is_nonnegative_number(f_reg):
             raise ParameterError(f"References.force_regularization must be a weight >= 0, got {f_reg!r}")
         if s.native is not None and self.native is not False:
-            return self._build_native(s, refs)
+            problem = self._build_native(s, refs)
+            problem.gimbal_bounds = self._gimbal_wedge(refs)
+            return problem
         G, glo, gup, lb, ub, rows = self.G, self.glo, self.gup, self.lb, self.ub, self.rows
         order = self._dyn_order
         n_eq = self.n_eq
@@ -677,4 +688,33 @@ class WbcBuilder:
 
         return WbcProblem(H=H, g=g, A=G[:n_eq], b=glo[:n_eq], C=G[n_eq:], l=glo[n_eq:], u=gup[n_eq:], lb=lb, ub=ub,
                           eq_rows=self.eq_rows, in_rows=self.in_rows, tasks=tasks, task_rows=(Kr, kr),
-                          torque_map=(G[8:14], t0), layout=L, thrust_lag=(beta, mags), G=G, glo=glo, gup=gup)
+                          torque_map=(G[8:14], t0), layout=L, thrust_lag=(beta, mags), G=G, glo=glo, gup=gup,
+                          gimbal_bounds=self._gimbal_wedge(refs))
+
+    def _gimbal_wedge(self, refs: References) -> np.ndarray:
+        """Write each fan's gimbal rows for this tick and return the angles its servo reaches (2 x [low, high], rad).
+
+        A thrust ``t = |t| (sin th, cos th)`` has ``th <= hi`` where ``cos(hi) t_x - sin(hi) t_z <= 0`` and
+        ``th >= lo`` where ``-cos(lo) t_x + sin(lo) t_z <= 0`` (with ``t_z >= 0``). With ``gimbal_prev`` the servo
+        reaches ``[th_prev - gimbal_rate dt, th_prev + gimbal_rate dt]`` within the range, and a fan making at least
+        :data:`GIMBAL_WEDGE_MIN_THRUST` gets that wedge; otherwise the rows are the whole gimbal cone
+        ``|t_x| <= tan(gamma) t_z`` (a fan at rest has no direction to keep, and a wedge around a zero thrust leaves
+        the solver a degenerate sliver), and the command is still kept within reach (:func:`~harpy_wbc.wbc.solve`)."""
+        G, bounds, gamma = self.G, self._gimbal_bounds, self.gimbal
+        prev_thrust = np.asarray(refs.thrust_prev, dtype=float).reshape(2, 2)
+        for j, side in enumerate(SIDES):
+            r, ts = self.rows[f"thrust_{side}"].start, self.layout.thrust(j)
+            if refs.gimbal_prev is None or gamma == 0.0:
+                lo, hi = -gamma, gamma
+            else:
+                prev = float(refs.gimbal_prev[j])
+                prev = min(max(prev, -gamma), gamma) if math.isfinite(prev) else 0.0
+                lo, hi = max(prev - self.gimbal_step, -gamma), min(prev + self.gimbal_step, gamma)
+            bounds[j] = [lo, hi]
+            if (lo, hi) != (-gamma, gamma) and math.hypot(*prev_thrust[j]) >= GIMBAL_WEDGE_MIN_THRUST:
+                G[r, ts] = [math.cos(hi), -math.sin(hi)]
+                G[r + 1, ts] = [-math.cos(lo), math.sin(lo)]
+            else:
+                G[r, ts] = [1.0, -self._tan_gimbal]
+                G[r + 1, ts] = [-1.0, -self._tan_gimbal]
+        return bounds.copy()

@@ -202,8 +202,14 @@ class WbcSolver:
 
 
 def _solved(p: WbcProblem, x: np.ndarray, torque, thrust_command, gimbal, status: str, solve_us: float) -> WbcSolution:
-    """A successful solution record: ``x`` split by the problem's layout, with the command it makes."""
+    """A successful solution record: ``x`` split by the problem's layout, with the command it makes. The gimbal
+    commands are kept in the angles the servos reach this tick (``p.gimbal_bounds``): a fan under 1 mN of thrust,
+    whose direction the QP leaves free, turns toward 0 as far as it can."""
     L = p.layout
+    if p.gimbal_bounds is not None:
+        thrust = x[L.thrust(0).start:L.thrust(1).stop].reshape(2, 2)
+        gimbal = np.array([min(max(float(g) if tz > 1e-3 else 0.0, lo), hi)
+                           for g, tz, (lo, hi) in zip(gimbal, thrust[:, 1], p.gimbal_bounds)])
     return WbcSolution(ok=True, status=status, x=x, dv=x[L.dv], forces=x[L.force(0).start:L.force(1).stop].reshape(2, 3),
                        thrust=x[L.thrust(0).start:L.thrust(1).stop].reshape(2, 2), torque=torque,
                        thrust_command=thrust_command, gimbal=gimbal, stop_forces=x[L.stop(0):L.stop(1) + 1],
