@@ -2,14 +2,14 @@
 """How fast the gimbals turn, and how fast a servo the controller needs.
 
     .venv/bin/python benchmarks/gimbal_rate.py                    # slew of the commands, 4 scenarios: about 30 s
-    .venv/bin/python benchmarks/gimbal_rate.py --rates 10,15,20,30 # + the edge set at each servo rate: about 1 min each
+    .venv/bin/python benchmarks/gimbal_rate.py --rates 10,15,20,30 # + the edge set at each servo rate: about 40 s each
 
 The gimbals are servos that turn at most ``thruster.gimbal_rate`` (rad/s, ``robots/harpy_urdf/harpy_params.toml``);
 the plant slews them at that rate and the QP keeps each tick's thrust direction within ``gimbal_rate dt`` of the
 angle now. The first table prints, per scenario, the commanded gimbal slew ``|g_k - g_(k-1)| / dt`` (median, 90th
 and 99th percentile, largest; rad/s) and the share of ticks at the servo's rate. With ``--rates``, the edge set
-(slopes 20-35 deg and jumps over 0.2-1.0 m boxes at seeds 0-2, pushes of 4 and 6 N s in four directions: the runs
-that moved with the servo's rate) runs with the plant's and the QP's servo rate set to each value, and prints the
+(slopes 20-35 deg, jumps over 0.2-1.0 m boxes, pushes of 4 and 6 N s in four directions: the runs that moved with
+the servo's rate; the walking scenarios read the true state, so a run repeats to the digit and there is no seed to vary) runs with the plant's and the QP's servo rate set to each value, and prints the
 successes per group (success as each scenario defines it, from MuJoCo's state).
 
 Measured (session 14), the servo at 30 rad/s: the commands move at the servo's rate in 10-19 % of the ticks (walking
@@ -35,8 +35,8 @@ SLEW_CASES = (("walk", {"speed": 0.5}, 6.0), ("push", {"impulse_ns": 3.0}, 6.0),
 
 def edge_set():
     """The runs whose outcome moved with the servo's rate: (scenario, params, seed)."""
-    out = [("slope", {"slope_deg": deg}, seed) for deg in (20.0, 25.0, 30.0, 35.0) for seed in (0, 1, 2)]
-    out += [("jump", {"obstacle_height_m": h}, seed) for h in (0.2, 0.5, 1.0) for seed in (0, 1, 2)]
+    out = [("slope", {"slope_deg": deg}, 0) for deg in (20.0, 25.0, 30.0, 35.0)]
+    out += [("jump", {"obstacle_height_m": h}, 0) for h in (0.2, 0.5, 1.0)]
     out += [("push", {"impulse_ns": j, "direction_deg": d}, 0) for j in (4.0, 6.0) for d in (0.0, 90.0, 180.0, -90.0)]
     return out
 
