@@ -2,7 +2,8 @@
 """How fast the gimbals turn, and how fast a servo the controller needs.
 
     .venv/bin/python benchmarks/gimbal_rate.py                    # slew of the commands, 4 scenarios: about 30 s
-    .venv/bin/python benchmarks/gimbal_rate.py --rates 10,15,20,30 # + the edge set at each servo rate: about 40 s each
+    .venv/bin/python benchmarks/gimbal_rate.py --rates 10,15,20,30 # the edge set at each servo rate: about 40 s each
+    .venv/bin/python benchmarks/gimbal_rate.py --rates 10,15 --yaw-share 0.1  # ... with the QP's yaw row softened
 
 The gimbals are servos that turn at most ``thruster.gimbal_rate`` (rad/s, ``robots/harpy_urdf/harpy_params.toml``);
 the plant slews them at that rate and the QP keeps each tick's thrust direction within ``gimbal_rate dt`` of the
@@ -16,7 +17,8 @@ Measured (session 14), the servo at 30 rad/s: the commands move at the servo's r
 at 0.5 m/s the most; the differential tilt, which turns the body in yaw, does most of it), median 2-8 rad/s. Before
 the servo was modelled the same commands slewed at a median of 3-6 rad/s and a 99th percentile of 130-150 rad/s (up to
 390 rad/s): the QP swung the gimbals across their range from tick to tick. The edge set's successes by rate are in
-docs/plant.md.
+docs/plant.md; with ``--yaw-share 0.1`` (``WbcConfig.torso_yaw_share``) the set holds 12/15 at 15 rad/s and 10/15 at
+10 rad/s, against 8 and 6.
 """
 
 from __future__ import annotations
@@ -41,14 +43,20 @@ def edge_set():
     return out
 
 
-def run_at_rate(name: str, params: dict, seed: int, rate: float | None, duration: float | None = None):
-    """One run with the servo at ``rate`` rad/s in the plant and the QP (None: the parameter file's)."""
+def run_at_rate(name: str, params: dict, seed: int, rate: float | None, duration: float | None = None,
+                yaw_share: float | None = None):
+    """One run with the servo at ``rate`` rad/s in the plant and the QP (None: the parameter file's), and the QP's
+    ``torso_yaw_share`` (None: the default)."""
     sc = scenarios.get_scenario(name)
     resolved = sc.resolve(params)
     setup = sc.build(resolved, seed)
+    builder = setup.controller.builder
     if rate is not None:
         setup.plant.thrusters.gimbal_rate = rate
-        setup.controller.builder.gimbal_step = rate * setup.controller.builder.config.dt
+        builder.gimbal_step = rate * builder.config.dt
+    if yaw_share is not None:  # (before the first tick: the C++ builder takes its copy then)
+        builder.config.torso_yaw_share = yaw_share
+        builder._sqrt_yaw_share = yaw_share ** 0.5
     return run_setup(setup, name, resolved, sc.duration if duration is None else duration, seed)
 
 
@@ -62,20 +70,22 @@ def _slew(case):
 
 
 def _edge(job):
-    name, params, seed, rate = job
-    return name, params, seed, bool(run_at_rate(name, params, seed, rate).metrics["success"])
+    name, params, seed, rate, yaw_share = job
+    return name, params, seed, bool(run_at_rate(name, params, seed, rate, yaw_share=yaw_share).metrics["success"])
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--rates", default="", help="comma-separated servo rates (rad/s) for the edge set")
+    parser.add_argument("--yaw-share", type=float, default=None, help="the QP's torso_yaw_share for the edge set")
     args = parser.parse_args()
     with ProcessPoolExecutor(2) as pool:
-        print("commanded gimbal slew (rad/s): median, p90, p99, max; share of ticks at the servo's rate (short runs)")
-        for name, params, (p50, p90, p99), top, at_rate, fell in pool.map(_slew, SLEW_CASES):
+        if not args.rates:
+            print("commanded gimbal slew (rad/s): median, p90, p99, max; share of ticks at the servo's rate (short runs)")
+        for name, params, (p50, p90, p99), top, at_rate, fell in (pool.map(_slew, SLEW_CASES) if not args.rates else []):
             print(f"  {name:6s} {params!s:28s} {p50:6.1f} {p90:6.1f} {p99:6.1f} {top:6.1f}  {at_rate:.2f}  fell={fell}")
         for rate in [float(x) for x in args.rates.split(",") if x]:
-            results = list(pool.map(_edge, [(n, p, s, rate) for n, p, s in edge_set()]))
+            results = list(pool.map(_edge, [(n, p, s, rate, args.yaw_share) for n, p, s in edge_set()]))
             groups: dict[str, list[bool]] = {}
             for name, params, _, ok in results:
                 groups.setdefault(f"{name} {next(iter(params.values()))}", []).append(ok)

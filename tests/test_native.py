@@ -78,7 +78,8 @@ def test_the_cpp_builder_writes_the_python_builders_qp(built, variant):
     tilted contact frames, a thrust plan, a failed fan, springs on and off their stops, spring loads asked for, this
     tick's own weight on the feet's forces)."""
     robot = load_harpy()
-    config = WbcConfig(min_collective_thrust=5.0 if variant % 2 else 0.0, gimbal_hold_slew=5.0 if variant == 7 else 0.0)
+    config = WbcConfig(min_collective_thrust=5.0 if variant % 2 else 0.0, gimbal_hold_slew=5.0 if variant == 7 else 0.0,
+                       torso_yaw_share=0.1 if variant % 3 == 2 else 1.0)
     config.weights = dict(config.weights, spring_damping=1.0 if variant % 3 == 1 else 0.0,
                           thrust_net_horizontal=0.5 if variant % 2 else 0.0)
     py_builder, cpp_builder = WbcBuilder(robot, config, native=False), WbcBuilder(robot, config)

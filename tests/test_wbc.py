@@ -405,6 +405,27 @@ def test_the_thrust_turns_no_faster_than_the_gimbal_servo(robot, native):
     np.testing.assert_allclose(sol.gimbal, [0.3 - step, -0.3 + step], atol=1e-9)
 
 
+def test_a_softer_yaw_share_weighs_only_the_torsos_yaw_row(robot):
+    """``torso_yaw_share`` scales the torso task's yaw row (base z) by its square root in the stacked task rows, and
+    leaves its roll and pitch rows as they are; out of [0, 1] it is refused by name."""
+    state = RobotState(robot, native=False).update(robot.q_neutral, np.zeros(robot.model.nv))
+    refs = References(com=state.com.copy(), posture=robot.q_neutral,
+                      base_rotation=pin.exp3(np.array([0.05, -0.03, 0.2])))
+    rows = {}
+    for share in (1.0, 0.1):
+        p = WbcBuilder(robot, WbcConfig(torso_yaw_share=share), native=False).build(state, refs)
+        K, k = p.task_rows
+        torso = p.tasks["torso"][0]
+        rows[share] = (K[torso].copy(), k[torso].copy())
+    np.testing.assert_allclose(rows[0.1][0][:2], rows[1.0][0][:2])
+    np.testing.assert_allclose(rows[0.1][1][:2], rows[1.0][1][:2])
+    np.testing.assert_allclose(rows[0.1][0][2], math.sqrt(0.1) * rows[1.0][0][2])
+    np.testing.assert_allclose(rows[0.1][1][2], math.sqrt(0.1) * rows[1.0][1][2])
+    assert abs(rows[1.0][1][2]) > 1.0  # (a yaw error to weigh)
+    with pytest.raises(ParameterError, match="torso_yaw_share"):
+        WbcConfig(torso_yaw_share=1.5)
+
+
 def test_a_foot_in_the_air_stays_on_its_spring_stop(robot):
     """The stop force may hold the swing foot's spring on its preload stop, never push it off it."""
     state = RobotState(robot).update(robot.q_neutral, np.zeros(robot.model.nv))

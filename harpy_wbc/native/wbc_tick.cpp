@@ -150,7 +150,7 @@ struct Config {
   Vec tau_max, q_lower, q_upper, v_max, chord_cos;
   double damping = 0, k_s = 0, c_s = 0, f0 = 0, t_max = 0, gimbal = 0, beta = 0, mu_eff = 0, mass = 0;
   double dt = 0.002, gimbal_hold_slew = 0, min_normal_force = 0, max_normal_force = 0, joint_limit_horizon = 0.02;
-  double min_collective_thrust = 0.0;
+  double min_collective_thrust = 0.0, torso_yaw_share = 1.0;
   bool use_thrusters = true;
   double com_kp = 0, com_kd = 0, torso_kp = 0, torso_kd = 0, swing_kp = 0, swing_kd = 0, posture_kp = 0,
          posture_kd = 0, angular_momentum_kd = 0, contact_kv = 0, spring_kd = 0, spring_load_kp = 0,
@@ -510,6 +510,11 @@ struct Builder {
       K.middleRows(row, 3).setZero();
       for (int a = 0; a < 3; ++a) K(row + a, 3 + a) = sq;
       kk.segment<3>(row) = sq * (-c.torso_kp * err + c.torso_kd * (w_ref - v.segment<3>(3)));
+      if (c.torso_yaw_share != 1.0) {  // a softer yaw (WbcConfig.torso_yaw_share)
+        const double f = std::sqrt(c.torso_yaw_share);
+        K(row + 2, 5) *= f;
+        kk(row + 2) *= f;
+      }
       row += 3;
     }
     for (int i = 0; i < 2; ++i) {
@@ -621,7 +626,7 @@ PYBIND11_MODULE(_wbc_tick, m) {
       FIELD(act_v) FIELD(act_q) FIELD(spring_v) FIELD(spring_q) FIELD(dyn_order) FIELD(tau_max) FIELD(q_lower)
       FIELD(q_upper) FIELD(v_max) FIELD(chord_cos) FIELD(damping) FIELD(k_s) FIELD(c_s) FIELD(f0) FIELD(t_max)
       FIELD(gimbal) FIELD(beta) FIELD(mu_eff) FIELD(mass) FIELD(dt) FIELD(gimbal_hold_slew) FIELD(min_normal_force) FIELD(max_normal_force)
-      FIELD(joint_limit_horizon) FIELD(min_collective_thrust) FIELD(use_thrusters) FIELD(com_kp)
+      FIELD(joint_limit_horizon) FIELD(min_collective_thrust) FIELD(torso_yaw_share) FIELD(use_thrusters) FIELD(com_kp)
       FIELD(com_kd) FIELD(torso_kp) FIELD(torso_kd) FIELD(swing_kp) FIELD(swing_kd) FIELD(posture_kp) FIELD(posture_kd)
       FIELD(angular_momentum_kd) FIELD(contact_kv) FIELD(spring_kd) FIELD(spring_load_kp)
       FIELD(spring_load_kd) FIELD(stroke) FIELD(w_spring_load) FIELD(w_contact) FIELD(w_com) FIELD(w_torso)

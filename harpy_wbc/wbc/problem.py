@@ -125,8 +125,11 @@ class WbcConfig:
     gimbal_hold_slew: float = 0.0  # N/s: with ``References.hold_gimbals``, how fast a fan's horizontal thrust may grow
     max_thrust_fraction: float = 1.0  # in contact, the fans may carry at most this fraction of the weight
     min_collective_thrust: float = 0.0  # N: the fans' vertical thrust together at least this (as the lag allows)
+    torso_yaw_share: float = 1.0  # the torso task's weight on its yaw row (base z) as a share of its roll and pitch rows'
 
     def __post_init__(self):
+        if not (isinstance(self.torso_yaw_share, (int, float)) and 0.0 <= self.torso_yaw_share <= 1.0):
+            raise ParameterError(f"torso_yaw_share must be in [0, 1], got {self.torso_yaw_share!r}")
         if not 0.0 <= self.friction_margin < 1.0:
             raise ParameterError(f"friction_margin must be in [0, 1), got {self.friction_margin!r}")
         if not (math.isfinite(self.gimbal_hold_slew) and self.gimbal_hold_slew >= 0.0):
@@ -266,6 +269,7 @@ class WbcBuilder:
         self.t_max = th.max_thrust
         self.gimbal = th.gimbal_range if self.config.use_gimbal else 0.0
         self.gimbal_step = th.gimbal_rate * self.config.dt  # rad: how far a gimbal turns in one tick
+        self._sqrt_yaw_share = math.sqrt(self.config.torso_yaw_share)
         self._tan_gimbal = math.tan(self.gimbal)
         self._gimbal_bounds = np.array([[-self.gimbal, self.gimbal]] * 2)
         tau = th.time_constant
@@ -351,7 +355,7 @@ class WbcBuilder:
         c.k_s, c.c_s, c.f0 = (float(x) for x in self.spring)
         c.t_max, c.gimbal, c.beta, c.mu_eff, c.mass = float(self.t_max), float(self.gimbal), self.beta, self.mu_eff, self.mass
         for name in ("dt", "gimbal_hold_slew", "min_normal_force", "max_normal_force", "joint_limit_horizon", "min_collective_thrust",
-                     "use_thrusters", "com_kp", "com_kd", "torso_kp", "torso_kd", "swing_kp", "swing_kd", "posture_kp",
+                     "use_thrusters", "torso_yaw_share", "com_kp", "com_kd", "torso_kp", "torso_kd", "swing_kp", "swing_kd", "posture_kp",
                      "posture_kd", "angular_momentum_kd", "contact_kv", "spring_kd", "spring_load_kp", "spring_load_kd"):
             setattr(c, name, getattr(cfg, name))
         c.stroke = float(self.spring_stroke)
@@ -629,6 +633,9 @@ class WbcBuilder:
         err = pin.log3(refs.base_rotation.T @ s.base_rotation)  # base frame
         K[r:r + 3] = sq["torso"] * self._select_base_angular
         kk[r:r + 3] = sq["torso"] * (-cfg.torso_kp * err + cfg.torso_kd * (refs.base_angular_velocity - s.v[3:6]))
+        if cfg.torso_yaw_share != 1.0:  # a softer yaw: with point feet the fans' differential tilt is what turns the body
+            K[r + 2] *= self._sqrt_yaw_share
+            kk[r + 2] *= self._sqrt_yaw_share
         r += 3
         for i, side in enumerate(SIDES):
             if side in refs.swing:
