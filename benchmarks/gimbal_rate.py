@@ -56,7 +56,6 @@ def run_at_rate(name: str, params: dict, seed: int, rate: float | None, duration
         builder.gimbal_step = rate * builder.config.dt
     if yaw_share is not None:  # (before the first tick: the C++ builder takes its copy then)
         builder.config.torso_yaw_share = yaw_share
-        builder._sqrt_yaw_share = yaw_share ** 0.5
     return run_setup(setup, name, resolved, sc.duration if duration is None else duration, seed)
 
 
@@ -82,8 +81,8 @@ def main() -> None:
     with ProcessPoolExecutor(2) as pool:
         if not args.rates:
             print("commanded gimbal slew (rad/s): median, p90, p99, max; share of ticks at the servo's rate (short runs)")
-        for name, params, (p50, p90, p99), top, at_rate, fell in (pool.map(_slew, SLEW_CASES) if not args.rates else []):
-            print(f"  {name:6s} {params!s:28s} {p50:6.1f} {p90:6.1f} {p99:6.1f} {top:6.1f}  {at_rate:.2f}  fell={fell}")
+            for name, params, (p50, p90, p99), top, at_rate, fell in pool.map(_slew, SLEW_CASES):
+                print(f"  {name:6s} {params!s:28s} {p50:6.1f} {p90:6.1f} {p99:6.1f} {top:6.1f}  {at_rate:.2f}  fell={fell}")
         for rate in [float(x) for x in args.rates.split(",") if x]:
             results = list(pool.map(_edge, [(n, p, s, rate, args.yaw_share) for n, p, s in edge_set()]))
             groups: dict[str, list[bool]] = {}

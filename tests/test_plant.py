@@ -10,6 +10,7 @@ from harpy_wbc import ParameterError
 from harpy_wbc.sim.imu import ImuNoise
 from harpy_wbc.sim.plant import HarpyPlant, PlantConfig
 from harpy_wbc.sim.terrain import Box, Terrain
+from harpy_wbc.sim.thrusters import ThrusterBank
 from harpy_wbc.types import Command
 
 G = 9.81
@@ -128,7 +129,6 @@ def test_the_gimbal_servo_turns_the_thrust_at_its_rate(robot):
     assert plant.thrusters.gimbal[0] == pytest.approx(th.gimbal_range)
     assert plant.thrusters.gimbal[1] == pytest.approx(-th.gimbal_range + th.gimbal_rate * dt)
     with pytest.raises(ParameterError, match="gimbal rate"):
-        from harpy_wbc.sim.thrusters import ThrusterBank
         ThrusterBank(53.0, 0.1, 0.5, gimbal_rate=0.0)
 
 

@@ -269,7 +269,6 @@ class WbcBuilder:
         self.t_max = th.max_thrust
         self.gimbal = th.gimbal_range if self.config.use_gimbal else 0.0
         self.gimbal_step = th.gimbal_rate * self.config.dt  # rad: how far a gimbal turns in one tick
-        self._sqrt_yaw_share = math.sqrt(self.config.torso_yaw_share)
         self._tan_gimbal = math.tan(self.gimbal)
         self._gimbal_bounds = np.array([[-self.gimbal, self.gimbal]] * 2)
         tau = th.time_constant
@@ -318,7 +317,7 @@ class WbcBuilder:
         for side in SIDES:
             self.rows[f"friction_{side}"] = slice(r, r + 5)
             r += 5
-        tan_g = math.tan(self.gimbal)
+        tan_g = self._tan_gimbal
         for j, side in enumerate(SIDES):
             ts = L.thrust(j)
             self.rows[f"thrust_{side}"] = slice(r, r + 3 + len(self.chords))
@@ -485,7 +484,7 @@ class WbcBuilder:
             raise ParameterError(f"References.force_regularization must be a weight >= 0, got {f_reg!r}")
         if s.native is not None and self.native is not False:
             problem = self._build_native(s, refs)
-            problem.gimbal_bounds = self._gimbal_wedge(refs)
+            problem.gimbal_bounds = self._gimbal_wedge(refs, problem.thrust_lag[1])
             return problem
         G, glo, gup, lb, ub, rows = self.G, self.glo, self.gup, self.lb, self.ub, self.rows
         order = self._dyn_order
@@ -634,8 +633,9 @@ class WbcBuilder:
         K[r:r + 3] = sq["torso"] * self._select_base_angular
         kk[r:r + 3] = sq["torso"] * (-cfg.torso_kp * err + cfg.torso_kd * (refs.base_angular_velocity - s.v[3:6]))
         if cfg.torso_yaw_share != 1.0:  # a softer yaw: with point feet the fans' differential tilt is what turns the body
-            K[r + 2] *= self._sqrt_yaw_share
-            kk[r + 2] *= self._sqrt_yaw_share
+            f = math.sqrt(cfg.torso_yaw_share)
+            K[r + 2] *= f
+            kk[r + 2] *= f
         r += 3
         for i, side in enumerate(SIDES):
             if side in refs.swing:
@@ -696,19 +696,19 @@ class WbcBuilder:
         return WbcProblem(H=H, g=g, A=G[:n_eq], b=glo[:n_eq], C=G[n_eq:], l=glo[n_eq:], u=gup[n_eq:], lb=lb, ub=ub,
                           eq_rows=self.eq_rows, in_rows=self.in_rows, tasks=tasks, task_rows=(Kr, kr),
                           torque_map=(G[8:14], t0), layout=L, thrust_lag=(beta, mags), G=G, glo=glo, gup=gup,
-                          gimbal_bounds=self._gimbal_wedge(refs))
+                          gimbal_bounds=self._gimbal_wedge(refs, mags))
 
-    def _gimbal_wedge(self, refs: References) -> np.ndarray:
+    def _gimbal_wedge(self, refs: References, mags: np.ndarray) -> np.ndarray:
         """Write each fan's gimbal rows for this tick and return the angles its servo reaches (2 x [low, high], rad).
 
         A thrust ``t = |t| (sin th, cos th)`` has ``th <= hi`` where ``cos(hi) t_x - sin(hi) t_z <= 0`` and
         ``th >= lo`` where ``-cos(lo) t_x + sin(lo) t_z <= 0`` (with ``t_z >= 0``). With ``gimbal_prev`` the servo
-        reaches ``[th_prev - gimbal_rate dt, th_prev + gimbal_rate dt]`` within the range, and a fan making at least
+        reaches ``[th_prev - gimbal_rate dt, th_prev + gimbal_rate dt]`` within the range, and a fan making (``mags``,
+        N: the magnitudes of ``thrust_prev``, which the build has worked out) at least
         :data:`GIMBAL_WEDGE_MIN_THRUST` gets that wedge; otherwise the rows are the whole gimbal cone
         ``|t_x| <= tan(gamma) t_z`` (a fan at rest has no direction to keep, and a wedge around a zero thrust leaves
         the solver a degenerate sliver), and the command is still kept within reach (:func:`~harpy_wbc.wbc.solve`)."""
         G, bounds, gamma = self.G, self._gimbal_bounds, self.gimbal
-        prev_thrust = np.asarray(refs.thrust_prev, dtype=float).reshape(2, 2)
         for j, side in enumerate(SIDES):
             r, ts = self.rows[f"thrust_{side}"].start, self.layout.thrust(j)
             if refs.gimbal_prev is None or gamma == 0.0:
@@ -718,7 +718,7 @@ class WbcBuilder:
                 prev = min(max(prev, -gamma), gamma) if math.isfinite(prev) else 0.0
                 lo, hi = max(prev - self.gimbal_step, -gamma), min(prev + self.gimbal_step, gamma)
             bounds[j] = [lo, hi]
-            if (lo, hi) != (-gamma, gamma) and math.hypot(*prev_thrust[j]) >= GIMBAL_WEDGE_MIN_THRUST:
+            if (lo, hi) != (-gamma, gamma) and mags[j] >= GIMBAL_WEDGE_MIN_THRUST:
                 G[r, ts] = [math.cos(hi), -math.sin(hi)]
                 G[r + 1, ts] = [-math.cos(lo), math.sin(lo)]
             else:
