@@ -31,7 +31,7 @@ def drift(robot, impratio: float, ratio: float) -> tuple[float, float]:
     tilts = np.linspace(0.0, 0.5, 501)
     share = 2 * THRUST * np.sin(tilts) / (weight - 2 * THRUST * np.cos(tilts))
     tilt = float(tilts[np.argmin(abs(share - ratio))])
-    plant = HarpyPlant(PlantConfig(gantry=True, imu_noise=ImuNoise(0.0, 0.0, 0.0, 0.0), impratio=impratio), robot)
+    plant = HarpyPlant(PlantConfig(gantry=True, imu_noise=ImuNoise.perfect(), impratio=impratio), robot)
     plant.reset()
     hold = robot.q_neutral[[robot.q_index[name] for name in ACTUATED_JOINTS]]
     command = Command(joint_position=hold, thrust=np.array([THRUST, THRUST]), gimbal=np.array([tilt, tilt]))

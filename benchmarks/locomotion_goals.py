@@ -2,6 +2,7 @@
 """The locomotion scenarios' goal figures (issue 6), measured in MuJoCo: prints a table, writes JSON.
 
     .venv/bin/python benchmarks/locomotion_goals.py [--quick] [--json out/locomotion_goals.json]
+        [--set estimator=on] [--seed N]
 
 Runs: walk at several speeds (20 s), slope at several angles, push impulses with the fans on and off
 (the largest recovered of each), lunar, thruster failure, jump over boxes. Every figure is a metric
@@ -21,13 +22,13 @@ KEEP = ("success", "fell", "fall_time_s", "mean_speed_mps", "distance_m", "max_f
         "thrust_energy_j", "joint_energy_j", "cost_of_transport", "realtime_factor", "limit_violations", "qp_failures", "recovered",
         "distance_along_slope_m", "effective_gravity_mps2", "gravity_error_fraction", "detected_after_s",
         "distance_after_failure_m", "cleared", "landing_peak_grf_n", "walking_after_landing", "max_friction_ratio",
-        "fan_push_deg")
+        "fan_push_deg", "estimator")
 
 
 def _run(job):
-    name, params, duration = job
+    name, params, duration, seed = job
     try:
-        m = scenarios.run(name, params, duration=duration).metrics
+        m = scenarios.run(name, params, duration=duration, seed=seed).metrics
     except Exception as exc:  # noqa: BLE001 - a broken run is reported, the others still count
         return name, params, {"success": False, "error": f"{type(exc).__name__}: {exc}"}
     return name, params, {k: m[k] for k in KEEP if k in m}
@@ -54,9 +55,13 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true", help="one case per scenario")
     parser.add_argument("--json", type=Path, default=Path("out/locomotion_goals.json"))
     parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                        help="a key every run takes (estimator=on, say)")
+    parser.add_argument("--seed", type=int, default=0, help="the runs' seed (the sensor noise's, with estimator=on)")
     args = parser.parse_args()
+    common = dict(item.split("=", 1) for item in args.set)
     with ProcessPoolExecutor(args.workers) as pool:
-        results = list(pool.map(_run, jobs(args.quick)))
+        results = list(pool.map(_run, [(n, {**p, **common}, d, args.seed) for n, p, d in jobs(args.quick)]))
     for name, params, m in results:
         figures = ", ".join(f"{k}={v}" for k, v in m.items() if v is not None and k not in ("limit_violations",))
         print(f"{name:17s} {json.dumps(params):45s} {figures}")

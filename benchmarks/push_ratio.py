@@ -13,6 +13,8 @@ the machine's load out of the counts (without it an MPC solve past its 10 ms bud
 moved by 2-4 with two runs sharing the cores). ``--legs-yaw-rate-gain 3`` runs the legs alone with the yaw-rate law of the fan-failure reactions (session 7), and
 ``--directions``, ``--times``, ``--legs-only``, ``--fans-only`` widen or narrow the set: the docs' 64-case comparison is the 1 and 2 N s rows
 of ``--legs-only --directions -135,-90,-45,0,45,90,135,180 --times 3.0,3.075,3.15,3.225``, each gain.
+``--estimator`` runs the controller on the estimated base state (the push's ``estimator`` key: a noisy IMU, so
+``--seeds 0,1,2`` repeats each case over sensor noises and counts every run).
 """
 
 from __future__ import annotations
@@ -36,12 +38,12 @@ def _use_yaw_rate_gain(gain):
 
 
 def _run(job):
-    fans, impulse, direction, push_time, on_demand, speed, after, sleep = job
+    fans, impulse, direction, push_time, on_demand, speed, after, sleep, estimator, seed = job
     m = scenarios.run("push", {"impulse_ns": impulse, "thrusters": fans, "direction_deg": direction,
                                "push_time": push_time, "fans_on_demand": fans and on_demand, "speed": speed,
-                               "fans_sleep_after_s": sleep if fans and on_demand else 0.0},
-                      duration=push_time + after).metrics
-    return fans, impulse, direction, push_time, bool(m["recovered"]), m["thrust_energy_j"], m.get("fans_awake_s")
+                               "fans_sleep_after_s": sleep if fans and on_demand else 0.0, "estimator": estimator},
+                      duration=push_time + after, seed=seed).metrics
+    return fans, impulse, direction, push_time, bool(m["recovered"]), m["thrust_energy_j"], m.get("fans_awake_s"), seed
 
 
 def main() -> None:
@@ -60,6 +62,8 @@ def main() -> None:
                         "(HARPY_WBC_MPC_BUDGET_S=10): the counts do not move with the machine's load")
     parser.add_argument("--after", type=float, default=4.0, help="each run lasts this long after its push (s)")
     parser.add_argument("--speed", type=float, default=0.0, help="walking speed forward (m/s; 0: in place)")
+    parser.add_argument("--estimator", action="store_true", help="the controller reads the estimated base state")
+    parser.add_argument("--seeds", default="0", help="comma-separated seeds (the sensor noise's, with --estimator)")
     args = parser.parse_args()
     if args.deterministic:  # read by the workers' MpcConfig (harpy_wbc.mpc.lip_mpc.default_budget)
         os.environ["HARPY_WBC_MPC_BUDGET_S"] = "10"
@@ -67,10 +71,12 @@ def main() -> None:
     times = [float(t) for t in args.times.split(",")]
     sides = (False,) if args.legs_only else (True,) if args.fans_only else (True, False)
     impulses = IMPULSES if args.impulses is None else {f: [float(i) for i in args.impulses.split(",")] for f in (True, False)}
-    jobs = [(f, i, d, t, args.fans_on_demand, args.speed, args.after, args.fans_sleep_after) for f in sides for i in impulses[f] for d in directions for t in times]
+    seeds = [int(x) for x in args.seeds.split(",")]
+    jobs = [(f, i, d, t, args.fans_on_demand, args.speed, args.after, args.fans_sleep_after, args.estimator, seed)
+            for f in sides for i in impulses[f] for d in directions for t in times for seed in seeds]
     with ProcessPoolExecutor(args.workers, initializer=_use_yaw_rate_gain, initargs=(args.legs_yaw_rate_gain,)) as pool:
         results = list(pool.map(_run, jobs))
-    cases = len(directions) * len(times)
+    cases = len(directions) * len(times) * len(seeds)
     every, most = {}, {}
     for fans in sides:
         label = ("fans on demand" if args.fans_on_demand else "fans and legs") if fans else "legs alone"
@@ -79,7 +85,8 @@ def main() -> None:
         for impulse in impulses[fans]:
             rows = [r for r in results if r[0] == fans and r[1] == impulse]
             ok = sum(r[4] for r in rows)
-            failed = [f"{d:+.0f} deg at {t} s" for _, _, d, t, recovered, *_ in rows if not recovered]
+            failed = [f"{d:+.0f} deg at {t} s" + (f" seed {seed}" if len(seeds) > 1 else "")
+                      for _, _, d, t, recovered, _, _, seed in rows if not recovered]
             energy = sum(r[5] for r in rows) / len(rows) / 1000.0
             awake = [r[6] for r in rows if r[6] is not None]
             figures = f"fans {energy:.1f} kJ" + (f", awake {sum(awake) / len(awake):.1f} s" if awake else "") if fans else ""

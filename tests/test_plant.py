@@ -14,7 +14,7 @@ from harpy_wbc.sim.thrusters import ThrusterBank
 from harpy_wbc.types import Command
 
 G = 9.81
-QUIET = ImuNoise(0.0, 0.0, 0.0, 0.0)
+QUIET = ImuNoise.perfect()
 
 
 @pytest.fixture(scope="module")

@@ -129,7 +129,7 @@ def test_mass_matrix_matches_mujoco(robot):
     """Pinocchio's M (with armature, mimic tarsus) equals MuJoCo's projected through tarsus = -knee."""
     import mujoco
 
-    plant = HarpyPlant(PlantConfig(imu_noise=ImuNoise(0, 0, 0, 0)), robot)
+    plant = HarpyPlant(PlantConfig(imu_noise=ImuNoise.perfect()), robot)
     q, _ = _random_state(robot, scale=0.0)
     plant.reset(q)
     model, data = plant.model, plant.data
@@ -230,7 +230,7 @@ class _StepReference(StandingReference):
 
 def _step_run(robot, governed: bool):
     config = WbcConfig()
-    plant = HarpyPlant(PlantConfig(drive_mode="torque", imu_noise=ImuNoise(0, 0, 0, 0)), robot)
+    plant = HarpyPlant(PlantConfig(drive_mode="torque", imu_noise=ImuNoise.perfect()), robot)
     m = plant.reset()
     state = RobotState(robot).update(m.q, m.v)
     governor = ComGovernor.for_robot(robot, config) if governed else None

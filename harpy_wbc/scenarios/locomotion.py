@@ -17,6 +17,7 @@ from typing import Callable
 import numpy as np
 
 from harpy_wbc.errors import ParameterError
+from harpy_wbc.estimation.base_state import BaseStateEstimator, estimation_errors
 from harpy_wbc.governor.erg import ComGovernor
 from harpy_wbc.locomotion.walker import Walker, WalkerConfig, push_angle, push_collective_fraction
 from harpy_wbc.model.robot import load_harpy
@@ -56,6 +57,12 @@ LEGS_SPEED_RATE = 0.5  # m/s^2
 LEGS_MAX_SPEED = 0.75  # m/s
 
 
+# the controller's view of the base: the simulator's state, or estimated from what the robot senses
+ESTIMATOR_KEY = Key("estimator", False, "on: the controller reads the base's pose and twist from a Kalman filter on the "
+                    "IMU (the thesis's noise and 15 deg spikes, an accelerometer), the encoders and the planned "
+                    "contacts, not from the simulator (docs/plant.md)")
+
+
 class StandPhaseGovernor:
     """The ERG on the CoM reference while the walker stands (the weight shift is a reference step);
     once it walks, its CoM reference is the measured state and the MPC's plan, passed through."""
@@ -72,8 +79,8 @@ class StandPhaseGovernor:
 class WalkingController(WbcController):
     """The whole-body controller driven by a walker; its log carries the walker's phase and plan."""
 
-    def __init__(self, robot, walker: Walker, config: WbcConfig, governor=None):
-        super().__init__(robot, walker, config, governor=governor)
+    def __init__(self, robot, walker: Walker, config: WbcConfig, governor=None, estimator=None):
+        super().__init__(robot, walker, config, governor=governor, estimator=estimator)
         self.walker = walker
 
     @property
@@ -111,8 +118,10 @@ def walking_setup(params: dict, seed: int, *, terrain: Terrain | None = None, wa
         start_yaw: the torso's yaw at the start (rad, world): a walk along a heading starts facing it.
     """
     robot = load_harpy()
-    plant = HarpyPlant(PlantConfig(drive_mode="torque", terrain=terrain or Terrain(), imu_noise=ImuNoise(0, 0, 0, 0),
-                                   seed=seed), robot)
+    estimate = bool(params.get("estimator", False))
+    # the simulator's state needs no sensor; the estimator reads a noisy IMU (its noise is then what the seed sets)
+    plant = HarpyPlant(PlantConfig(drive_mode="torque", terrain=terrain or Terrain(),
+                                   imu_noise=ImuNoise() if estimate else ImuNoise.perfect(), seed=seed), robot)
     q0 = robot.q_neutral.copy()
     q0[3:7] = [0.0, 0.0, math.sin(0.5 * start_yaw), math.cos(0.5 * start_yaw)]  # (x, y, z, w), about the world's z
     plant.reset(q0)
@@ -129,18 +138,33 @@ def walking_setup(params: dict, seed: int, *, terrain: Terrain | None = None, wa
     config.weights["thrust_net_horizontal"] = net_horizontal_weight
     config.weights["thrust_effort"] = 1.0  # the fans cost about 0.5 kW at 10 N: ask the legs first
     governor = StandPhaseGovernor(ComGovernor.for_robot(robot, config), walk)
-    controller = WalkingController(robot, walk, config, governor=governor)
+    estimator = None
+    if estimate:
+        t = plant.config.terrain
+        estimator = BaseStateEstimator(robot, plant.config.control_dt, ground=t.height, normal=t.normal_rotation)
+        estimator.reset(q0)  # the world frame is where the robot starts, at rest
+    controller = WalkingController(robot, walk, config, governor=governor, estimator=estimator)
     nominal = float(robot.q_neutral[2])
+    estimates: list = []  # (t, q, v) the controller used, for its error against the simulator's
+
+    def record_estimate(plant_now) -> None:
+        if controller.estimate is not None:
+            estimates.append(controller.estimate)
+        if monitor is not None:
+            monitor(plant_now)
 
     def extra_metrics(log) -> dict:
         out = {"steps": walk.steps, "late_touchdowns": walk.late_touchdowns,
                "mean_thrust_n": round(float(np.mean(log.thrust.sum(axis=1))), 2)}
+        if estimator is not None:
+            out["estimator"] = estimation_errors(log, estimates, estimator)
         if extra is not None:
             out.update(extra(log, walk, controller))
         return out
 
     return ScenarioSetup(plant, controller, success or (lambda log, m: not m["fell"]), nominal,
-                         travel_direction=travel, walk_start=START_TIME, extra_metrics=extra_metrics, monitor=monitor)
+                         travel_direction=travel, walk_start=START_TIME, extra_metrics=extra_metrics,
+                         monitor=record_estimate if estimate else monitor)
 
 
 def _speed_ok(measured: float, commanded: float) -> bool:
@@ -207,6 +231,7 @@ WALK = Scenario(
             "walker sees an impulse, then the fans too (metric fans_woken_s)"),
         Key("fans_sleep_after_s", 0.0, "with fans_on_demand: once woken, the fans wind down and sleep again after this "
             "long calm (s; 0: they stay awake; metrics fans_awake_s, fan_wakes)", 0.0, 10.0),
+        ESTIMATOR_KEY,
     ),
     build=build_walk,
     duration=20.0,
@@ -290,6 +315,7 @@ PUSH = Scenario(
             "the push, then the fans too (metric fans_woken_s)"),
         Key("fans_sleep_after_s", 0.0, "with fans_on_demand: once woken, the fans wind down and sleep again after this "
             "long calm (s; 0: they stay awake; metrics fans_awake_s, fan_wakes)", 0.0, 10.0),
+        ESTIMATOR_KEY,
     ),
     build=build_push,
     duration=7.0,
@@ -329,6 +355,7 @@ LUNAR = Scenario(
     keys=(
         Key("gravity_fraction", 0.17, "gravity left for the legs to carry (0.17: the LLRV cancelled 83 %)", 0.1, 1.0),
         Key("speed", 0.2, "commanded walking speed (m/s)", 0.0, 1.0),
+        ESTIMATOR_KEY,
     ),
     build=build_lunar,
     duration=10.0,
@@ -378,6 +405,7 @@ THRUSTER_FAILURE = Scenario(
             choices=("stand", "legs")),
         Key("other_fan_ramp_s", 0.3, "the other fan winds down over this (s) while walking on (0 keeps it); standing, "
             "its gimbal is used again", 0.0, 10.0),
+        ESTIMATOR_KEY,
     ),
     build=build_failure,
     duration=10.0,
@@ -427,6 +455,7 @@ SLOPE = Scenario(
             "(0: the gimbals free)", 0.0, 1000.0),
         Key("push_margin_deg", 8.0, "the feet's force is kept this far inside the friction pyramid's angle; the fans "
             "push uphill for the rest (see fan_push_deg in the metrics)", 0.0, 20.0),
+        ESTIMATOR_KEY,
     ),
     build=build_slope,
     duration=14.0,
@@ -486,6 +515,7 @@ JUMP = Scenario(
         Key("obstacle_depth_m", 0.2, "the box's depth along the walk (m)", 0.05, 1.0),
         Key("flight_time", 2.4, "time from lift-off to landing (s)", 0.6, 4.0),
         Key("speed", 0.3, "walking speed before and after (m/s)", 0.1, 1.0),
+        ESTIMATOR_KEY,
     ),
     build=build_jump,
     duration=10.0,

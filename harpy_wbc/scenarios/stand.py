@@ -23,7 +23,7 @@ from harpy_wbc.wbc.state import RobotState
 
 def build_stand(params: dict, seed: int) -> ScenarioSetup:
     robot = load_harpy()
-    plant = HarpyPlant(PlantConfig(drive_mode="torque", imu_noise=ImuNoise(0.0, 0.0, 0.0, 0.0), seed=seed), robot)
+    plant = HarpyPlant(PlantConfig(drive_mode="torque", imu_noise=ImuNoise.perfect(), seed=seed), robot)
     m = plant.reset()
     state = RobotState(robot).update(m.q, m.v)
     config = WbcConfig(dt=plant.config.control_dt, friction_margin=params["friction_margin"],

@@ -41,7 +41,7 @@ def _capture_key(default: str) -> Key:
 
 def _setup(params: dict, seed: int, gait: GaitSchedule, base_height: float,
            robot) -> tuple[HarpyPlant, ThesisBaselineController]:
-    noise = ImuNoise() if params["imu_noise"] else ImuNoise(0.0, 0.0, 0.0, 0.0)
+    noise = ImuNoise() if params["imu_noise"] else ImuNoise.perfect()
     plant = HarpyPlant(PlantConfig(gantry=params["gantry"], imu_noise=noise, seed=seed), robot)
     config = BaselineConfig(gait=gait, leg_length=params["leg_length"], collective_n=params["collective_n"],
                             roll_kp=params["roll_kp"], roll_kd=params["roll_kd"],

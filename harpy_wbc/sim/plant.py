@@ -13,7 +13,9 @@ What the spec adds to the URDF (never a second robot description):
 * drive armature ``rotor_inertia * gear^2`` on the six leg joints, the URDF damping;
 * six joint actuators, either torque motors (``ctrl`` = torque) or position servos with the PD inside
   the drive (``tau = kp (q_ref - q) - kd qdot``), both clipped to the drive's 8.5 N m;
-* the pantograph's mimic as MuJoCo's joint equality (from the URDF import), with a stiff solref.
+* the pantograph's mimic as MuJoCo's joint equality (from the URDF import), with a stiff solref;
+* the IMU: a site at the base frame's origin with MuJoCo's accelerometer on it (specific force, base frame),
+  averaged over the control period's physics steps (a sensor's anti-alias filter), then given its noise.
 
 Thrust is applied each physics step as an external force at each thruster frame (``ThrusterBank``).
 Physics runs at ``physics_dt`` (1 kHz by default); ``step`` advances one control period.
@@ -49,7 +51,7 @@ class PlantConfig:
         kp, kd: position-servo gains (N m/rad, N m s/rad).
         gantry: hold pitch and yaw (the thesis's Simscape set-up).
         terrain: flat ground, a slope, boxes.
-        imu_noise: the IMU's noise model; ``ImuNoise(0, 0, 0, 0)`` for a perfect sensor.
+        imu_noise: the IMU's noise model; ``ImuNoise.perfect()`` for a perfect sensor.
         thruster_time_constant: fan spin-up lag (s); None takes the parameter file's.
         seed: seed of the sensor noise.
         impratio: MuJoCo's ``option.impratio``, how much stiffer the friction constraints are than the normal ones,
@@ -146,6 +148,9 @@ def build_mj_spec(robot: HarpyModel, config: PlantConfig) -> mujoco.MjSpec:
             act.ctrlrange = [-p.drive.peak_torque, p.drive.peak_torque]
     for eq in spec.equalities:
         eq.solref = [0.004, 1.0]
+    base.add_site(name="imu", pos=[0.0, 0.0, 0.0])
+    spec.add_sensor(name="imu_accel", type=mujoco.mjtSensor.mjSENS_ACCELEROMETER, objtype=mujoco.mjtObj.mjOBJ_SITE,
+                    objname="imu")
     spec.worldbody.add_light(pos=[0, 0, 3], dir=[0, 0, -1], diffuse=[0.8, 0.8, 0.8])
     return spec
 
@@ -195,6 +200,8 @@ class HarpyPlant:
         self._impulses: list[tuple[float, np.ndarray]] = []
         self._command = Command()
         self._other_contact: tuple[float, bool] | None = None
+        self._accel_adr = m.sensor("imu_accel").adr[0]
+        self._specific_force = np.zeros(3)  # the accelerometer's true reading, averaged over the last control period
 
     # --- set-up -----------------------------------------------------------------------------------
     def reset(self, q: np.ndarray | None = None, v: np.ndarray | None = None) -> Measurement:
@@ -227,7 +234,11 @@ class HarpyPlant:
         self._command = Command(joint_position=self.actuated_positions())
         self._apply_command(self._command)
         mujoco.mj_forward(self.model, self.data)
+        self._specific_force = self._accelerometer()
         return self.measure()
+
+    def _accelerometer(self) -> np.ndarray:
+        return self.data.sensordata[self._accel_adr:self._accel_adr + 3].copy()
 
     def add_impulse(self, time: float, impulse) -> None:
         """Push the base with ``impulse`` (N s, world frame) at ``time`` (s), spread over one physics step."""
@@ -260,6 +271,7 @@ class HarpyPlant:
         self._command = command
         self._apply_command(command)
         d, dt = self.data, self.config.physics_dt
+        specific_force = np.zeros(3)
         for _ in range(self.substeps):
             d.xfrc_applied[:] = 0.0
             thrust = self.thrusters.step(command.thrust, d.time, dt)
@@ -272,6 +284,8 @@ class HarpyPlant:
                 if tick == int(round(t_imp / dt)):  # exactly one physics step, free of float drift
                     d.xfrc_applied[self._base_id, :3] += impulse / dt
             mujoco.mj_step(self.model, d)
+            specific_force += self._accelerometer()  # (computed by mj_step's forward pass, before it integrates)
+        self._specific_force = specific_force / self.substeps
         return self.measure()
 
     # --- measuring --------------------------------------------------------------------------------
@@ -332,7 +346,7 @@ class HarpyPlant:
         forces, other = self.contact_forces()
         self._other_contact = (self.time, other)  # the same scan answers other_body_on_ground at this time
         return Measurement(t=self.time, q=q, v=v, imu_rpy=rpy_meas, imu_gyro=gyro_meas, foot_forces=forces,
-                           thrust=self.thrusters.thrust.copy())
+                           thrust=self.thrusters.thrust.copy(), imu_accel=self.imu.read_accel(self._specific_force))
 
     def center_of_mass(self) -> tuple[np.ndarray, np.ndarray]:
         """Whole-body CoM position (m) and velocity (m/s), world frame, from MuJoCo."""

@@ -1,6 +1,7 @@
 """The whole-body controller: Measurement -> whole-body QP -> joint torques and thrust commands.
 
-Each tick: update the Pinocchio state from the measured ``(q, v)``, take the references (from a
+Each tick: update the Pinocchio state from the measured ``(q, v)`` (or, with an ``estimator``, from the base state
+it estimates from the IMU, the encoders and the feet the last tick planned on the ground), take the references (from a
 reference source such as :class:`StandingReference`, optionally through the ERG governor), build the
 QP, solve it. A failed solve never raises and never sends NaN: it is counted in ``qp_failures``, the solver's
 diagnosis (the constraint set that could not be met) is kept in ``last_diagnosis``, and the QP is
@@ -91,13 +92,18 @@ class WbcController:
         governor: optional ERG that filters the references (``governor(t, state, refs) -> refs``).
         native: run the tick's state, build and DAQP solve in C++ (:mod:`harpy_wbc.native`): None when
             built, True required, False the Python path (the same QP, tested equal).
+        estimator: a :class:`~harpy_wbc.estimation.base_state.BaseStateEstimator` (already reset to the start pose);
+            None reads the base's pose and twist from the measurement (the simulator's truth).
     """
 
     def __init__(self, robot: HarpyModel, reference: Callable[[float, RobotState], References],
                  config: WbcConfig | None = None, solver: str = "daqp",
                  governor: Callable[[float, RobotState, References], References] | None = None,
-                 native: bool | None = None):
+                 native: bool | None = None, estimator=None):
         self.robot = robot
+        self.estimator = estimator
+        self.contact_plan = {"left": 1.0, "right": 1.0}  # the last tick's planned contact weights (the estimator's)
+        self.estimate: tuple[float, np.ndarray, np.ndarray] | None = None  # (t, q, v) the last tick used
         self.config = config or WbcConfig()
         self.reference = reference
         self.governor = governor
@@ -118,7 +124,12 @@ class WbcController:
 
     def __call__(self, m: Measurement) -> Command:
         t0 = perf_counter()
-        state = self.state.update(m.q, m.v)
+        if self.estimator is not None:
+            q, v = self.estimator(m, self.contact_plan)
+            self.estimate = (m.t, q, v)
+        else:
+            q, v = m.q, m.v
+        state = self.state.update(q, v)
         magnitude = np.asarray(m.thrust, dtype=float)
         state.thrust = magnitude  # what the fans make now (N), measured
         failed = self.fans.failed
@@ -129,6 +140,7 @@ class WbcController:
         refs = self.reference(m.t, state)
         if self.governor is not None:
             refs = self.governor(m.t, state, refs)
+        self.contact_plan = dict(refs.contact)
         (t_l, t_r), (g_l, g_r) = magnitude.tolist(), self._gimbal.tolist()
         refs.thrust_prev = np.array([[t_l * math.sin(g_l), t_l * math.cos(g_l)], [t_r * math.sin(g_r), t_r * math.cos(g_r)]])
         refs.gimbal_prev = self._gimbal  # the servos' angles now: this tick's thrust turns at most gimbal_rate dt from them

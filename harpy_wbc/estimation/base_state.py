@@ -1,0 +1,342 @@
+r"""The floating base's state from what the robot senses: IMU, joint encoders and the feet's contacts.
+
+The whole-body controller needs the base's pose and twist; the simulator knows them, a robot does not. This
+estimator builds them from the :class:`~harpy_wbc.types.Measurement`'s sensor fields only (``imu_rpy``,
+``imu_gyro``, ``imu_accel``, the joint and ankle-spring readings in ``q`` and ``v``) and from which feet
+the controller has planned on the ground. It never reads the base entries of ``q`` and ``v``
+(:meth:`BaseStateEstimator.reset` takes the start pose once: the world frame is where the robot starts).
+
+**Attitude** (a complementary filter on SO(3), base frame). Each tick the gyro is integrated,
+:math:`R \leftarrow R \exp([\omega] \Delta t)`, and then pulled toward the IMU's own orientation
+:math:`R_{imu}`: with :math:`e = \log(R^T R_{imu})`, :math:`R \leftarrow R \exp([k e])`,
+:math:`k = \Delta t / \tau`. An innovation :math:`|e|` above ``spike_gate`` is a spike (the thesis's IMU threw
+15 deg ones) and is ignored; ``gate_ticks`` in a row are not a spike, and the filter takes the IMU's reading.
+
+**Position and velocity** (the linear Kalman filter of MIT's Cheetah 3, Bledt et al. 2018, for a biped).
+State :math:`x = [p, v, c_l, c_r]` (world frame, m and m/s): base position and velocity, the feet's sphere
+centres. Prediction with the accelerometer's specific force :math:`f` (base frame):
+:math:`a = R f + g`, :math:`p \leftarrow p + v \Delta t + a \Delta t^2 / 2`, :math:`v \leftarrow v + a \Delta t`,
+feet unchanged. A foot planned on the ground with weight :math:`w` gives three measurements, each with its
+variance divided by :math:`w^2` (a foot being loaded is trusted as its load grows):
+
+* kinematics: :math:`c_i - p = R\, r_i(q_j)`, the foot centre from the base by the joint encoders;
+* no slip: :math:`v = -R\,(\dot r_i + \omega \times r_i + \omega_{foot} \times d)`, the contact point at rest
+  (:math:`d = R^T (0, 0, -r_{foot})`, the sphere's bottom, as the QP's contact task has it);
+* ground: :math:`c_{i,z} = h(c_{i,x}, c_{i,y}) + r_{foot} / n_z`, the sphere on the known terrain.
+
+A foot planned down may be in the air (the robot hops, a foot lifts early): its no-slip row is then wrong by the
+foot's whole velocity. Each planted foot's velocity innovation :math:`\nu_i` is tested against its covariance
+:math:`S_i` (the chi-square test of Bloesch et al. 2013): with :math:`\nu_i^T S_i^{-1} \nu_i` above ``contact_gate``
+the foot is taken as airborne for the tick, unless its ankle spring is compressed past ``loaded_spring`` (the
+spring's preload is passed only under load: a sensor of contact that cannot hop). Feet planned down but all
+rejected for ``relock_time`` are taken as down again, with the base velocity's variance raised to the innovation's
+(the estimate, not the feet, has gone wrong: a filter that rejects every foot would never come back). A foot in the air is forgotten: its
+centre is put at :math:`p + R r_i` with a large variance and no correlation, so it lands without pulling the base. The horizontal position is unobservable (only its rate is
+measured): it drifts, as on a robot without vision. Units SI; ``q``/``v`` in Pinocchio's layout.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+import pinocchio as pin
+
+from harpy_wbc.errors import ParameterError
+from harpy_wbc.model.robot import FOOT_FRAMES, SPRING_JOINTS, HarpyModel
+from harpy_wbc.kinematics.leg import SIDES
+
+GRAVITY = np.array([0.0, 0.0, -9.81])
+_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+_FREE_FOOT_VARIANCE = 1.0  # m^2: a foot in the air is this uncertain (1 m), and uncorrelated with the base
+
+
+@dataclass
+class EstimatorConfig:
+    """Noise figures and gains of :class:`BaseStateEstimator` (SI; standard deviations unless said).
+
+    Attributes:
+        attitude_time_constant: s, how slowly the gyro's integral is pulled to the IMU's orientation.
+        spike_gate: rad, an IMU orientation this far from the gyro's prediction is a spike and ignored.
+        gate_ticks: that many gated readings in a row are taken as the truth (the filter has drifted).
+        accel_noise: m/s^2, the accelerometer's noise in the prediction (plus the model's error).
+        position_walk: m/sqrt(s), the base position's own random walk.
+        foot_walk: m/sqrt(s), a planted foot's random walk (slip, rolling).
+        kinematics_noise: m, the foot's position from the encoders and the link lengths.
+        slip_noise: m/s, the planted foot's velocity (a sphere rolls, a loaded foot creeps).
+        ground_noise: m, the foot's height on the terrain.
+        contact_gate: a planted foot whose velocity innovation's squared Mahalanobis length exceeds this is taken
+            as airborne (16.3: the chi-square test of 3 degrees of freedom at 99.9 %).
+        loaded_spring: m, an ankle spring compressed past this is loaded: its foot is down whatever the test says.
+        relock_time: s, planned feet all rejected this long are accepted again (longer than a hop).
+    """
+
+    attitude_time_constant: float = 0.5
+    spike_gate: float = math.radians(5.0)
+    gate_ticks: int = 25
+    accel_noise: float = 0.5
+    position_walk: float = 0.001
+    foot_walk: float = 0.01
+    kinematics_noise: float = 0.005
+    slip_noise: float = 0.05
+    ground_noise: float = 0.005
+    contact_gate: float = 16.3
+    loaded_spring: float = 0.001
+    relock_time: float = 0.2
+
+    def __post_init__(self):
+        for name in ("attitude_time_constant", "spike_gate", "accel_noise", "position_walk", "foot_walk",
+                     "kinematics_noise", "slip_noise", "ground_noise", "contact_gate", "loaded_spring", "relock_time"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise ParameterError(f"EstimatorConfig.{name} must be a positive number, got {value!r}")
+        if not (isinstance(self.gate_ticks, int) and self.gate_ticks >= 1):
+            raise ParameterError(f"EstimatorConfig.gate_ticks must be an integer >= 1, got {self.gate_ticks!r}")
+
+
+class BaseStateEstimator:
+    """Base pose and twist from the IMU, the encoders and the planned contacts (module doc).
+
+    Args:
+        robot: the model whose kinematics turn the joint readings into foot positions.
+        dt: s, the control period (one call per period).
+        ground: ``(x, y) -> z`` of the terrain under a foot (m, world); None: flat at z = 0.
+        normal: ``(x, y) -> rotation`` whose z axis is the ground's normal; None: flat.
+        config: noise figures and gains.
+    """
+
+    def __init__(self, robot: HarpyModel, dt: float, ground: Callable[[float, float], float] | None = None,
+                 normal: Callable[[float, float], np.ndarray] | None = None, config: EstimatorConfig | None = None):
+        if not (isinstance(dt, (int, float)) and dt > 0):
+            raise ParameterError(f"estimator dt must be > 0 s, got {dt!r}")
+        self.robot, self.dt = robot, float(dt)
+        self.config = config or EstimatorConfig()
+        self.ground = ground or (lambda x, y: 0.0)
+        self.normal = normal
+        self.model = robot.model
+        self.data = self.model.createData()
+        self.foot_ids = [robot.frame_ids[f] for f in FOOT_FRAMES]
+        self.foot_radius = robot.params.geometry.foot_radius
+        self.rotation = np.eye(3)
+        self.x = np.zeros(12)
+        self.P = np.eye(12) * 1e-6
+        c = self.config
+        self._rows = []  # per foot, the measurement rows of its state (module doc): c_i - p (3), v (3), c_i,z (1)
+        for i in range(2):
+            h = np.zeros((7, 12))
+            h[0:3, 6 + 3 * i:9 + 3 * i] = np.eye(3)
+            h[0:3, 0:3] = -np.eye(3)
+            h[3:6, 3:6] = np.eye(3)
+            h[6, 8 + 3 * i] = 1.0
+            self._rows.append(h)
+        self._variance = np.array([c.kinematics_noise ** 2] * 3 + [c.slip_noise ** 2] * 3 + [c.ground_noise ** 2])
+        self._F = np.eye(12)
+        self._F[0:3, 3:6] = np.eye(3) * dt
+        self._Q = np.zeros(12)
+        self._Q[0:3] = c.position_walk ** 2 * dt
+        self._Q[3:6] = (c.accel_noise * dt) ** 2  # the accelerometer's error, integrated over the period
+        self._Q[6:12] = c.foot_walk ** 2 * dt
+        self.spring_q = [robot.q_index[name] for name in SPRING_JOINTS]
+        self.spikes = 0  # IMU readings ignored as spikes
+        self.contacts_rejected = 0  # ticks a planned foot was taken as airborne by the innovation test
+        self._all_rejected_since: float | None = None  # s of estimator time: every planned foot rejected since
+        self._time = 0.0
+        self._gated = 0
+        self._started = False
+
+    # ------------------------------------------------------------------------------------------------
+    def reset(self, q: np.ndarray, v: np.ndarray | None = None) -> None:
+        """Start from the pose ``q`` (and velocity ``v``) in Pinocchio's layout: the world is where the robot starts."""
+        q = np.asarray(q, dtype=float)
+        self.rotation = pin.Quaternion(q[6], q[3], q[4], q[5]).normalized().toRotationMatrix()
+        self.x[:] = 0.0
+        self.x[0:3] = q[0:3]
+        if v is not None:
+            self.x[3:6] = self.rotation @ np.asarray(v, dtype=float)[0:3]
+        rel, _ = self._feet(q, np.zeros(self.model.nv) if v is None else np.asarray(v, float))
+        for i in range(2):
+            self.x[6 + 3 * i:9 + 3 * i] = self.x[0:3] + rel[i]
+        self.P = np.eye(12) * 1e-6
+        self.spikes, self._gated, self._started = 0, 0, True
+        self.contacts_rejected, self._all_rejected_since, self._time = 0, None, 0.0
+
+    def _feet(self, q: np.ndarray, v: np.ndarray) -> tuple[list[np.ndarray], list[np.ndarray]]:
+        """Per foot: the sphere centre from the base (world-aligned, m) and the contact point's velocity relative
+        to the base's translation (world-aligned, m/s), from the joints and the estimated attitude and gyro."""
+        R = self.rotation
+        q_local = q.copy()
+        q_local[0:7] = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]  # the base frame as the world: base-frame kinematics
+        v_local = v.copy()
+        v_local[0:3] = 0.0
+        pin.forwardKinematics(self.model, self.data, q_local, v_local)
+        pin.updateFramePlacements(self.model, self.data)
+        d_base = R.T @ np.array([0.0, 0.0, -self.foot_radius])
+        rel, vel = [], []
+        for fid in self.foot_ids:
+            rel.append(R @ self.data.oMf[fid].translation)
+            twist = pin.getFrameVelocity(self.model, self.data, fid, _LWA)
+            w = twist.angular
+            vel.append(R @ (twist.linear + np.array([w[1] * d_base[2] - w[2] * d_base[1], w[2] * d_base[0] - w[0] * d_base[2],
+                                                     w[0] * d_base[1] - w[1] * d_base[0]])))
+        return rel, vel
+
+    def _attitude(self, rpy: np.ndarray, gyro: np.ndarray) -> None:
+        c = self.config
+        R = self.rotation @ pin.exp3(gyro * self.dt)
+        measured = pin.rpy.rpyToMatrix(*rpy)
+        e = pin.log3(R.T @ measured)
+        if np.linalg.norm(e) > c.spike_gate and self._gated + 1 < c.gate_ticks:
+            self._gated += 1
+            self.spikes += 1
+        elif np.linalg.norm(e) > c.spike_gate:  # gated for gate_ticks in a row: the filter, not the IMU, is off
+            R, self._gated = measured, 0
+        else:
+            R, self._gated = R @ pin.exp3(e * min(1.0, self.dt / c.attitude_time_constant)), 0
+        self.rotation = pin.Quaternion(R).normalized().toRotationMatrix()  # keep it a rotation
+
+    def update(self, imu_rpy, imu_gyro, imu_accel, q: np.ndarray, v: np.ndarray,
+               contact: dict[str, float]) -> tuple[np.ndarray, np.ndarray]:
+        """One control period: the estimated ``(q, v)`` in Pinocchio's layout (joints as measured).
+
+        Args:
+            imu_rpy, imu_gyro, imu_accel: the IMU's orientation (rad), rate (rad/s, base) and specific force (m/s^2, base).
+            q, v: the measured configuration and velocity; only their joint and spring entries are read.
+            contact: per side, the planned contact weight in [0, 1] (0: in the air).
+        """
+        if not self._started:
+            raise ParameterError("BaseStateEstimator.update before reset: give it the start pose first")
+        gyro = np.asarray(imu_gyro, dtype=float)
+        accel = np.asarray(imu_accel, dtype=float)
+        rpy = np.asarray(imu_rpy, dtype=float)
+        if not (np.all(np.isfinite(gyro)) and np.all(np.isfinite(accel)) and np.all(np.isfinite(rpy))):
+            raise ParameterError(f"IMU reading is not finite: rpy {rpy.tolist()}, gyro {gyro.tolist()}, accel {accel.tolist()}")
+        c, dt = self.config, self.dt
+        self._attitude(rpy, gyro)
+        R = self.rotation
+        q = np.asarray(q, dtype=float)
+        v = np.asarray(v, dtype=float).copy()
+        v[3:6] = gyro
+        rel, vel = self._feet(q, v)
+
+        # predict
+        a = R @ accel + GRAVITY
+        x, P = self.x, self.P
+        x[0:3] += x[3:6] * dt + 0.5 * a * dt * dt
+        x[3:6] += a * dt
+        weights = [min(max(float(contact.get(side, 0.0)), 0.0), 1.0) for side in SIDES]
+        F = self._F
+        P = F @ P @ F.T
+        P[np.diag_indices(12)] += self._Q
+        for i, w in enumerate(weights):  # a foot in the air: forgotten, put where the legs say
+            if w <= 0.0:
+                s = slice(6 + 3 * i, 9 + 3 * i)
+                x[s] = x[0:3] + rel[i]
+                P[s, :] = 0.0
+                P[:, s] = 0.0
+                P[s, s] = np.eye(3) * _FREE_FOOT_VARIANCE
+
+        # the planted feet that are down: a loaded spring, or a velocity innovation within the gate
+        self._time += dt
+        planned = [i for i, w in enumerate(weights) if w > 0.0]
+        active, worst = [], 0.0
+        for i in planned:
+            trust = 1.0 / max(weights[i], 0.05) ** 2
+            if q[self.spring_q[i]] < c.loaded_spring:
+                nu = -vel[i] - x[3:6]
+                S = P[3:6, 3:6] + np.eye(3) * (c.slip_noise ** 2 * trust)
+                if nu @ np.linalg.solve(S, nu) > c.contact_gate:
+                    self.contacts_rejected += 1
+                    worst = max(worst, float(nu @ nu))
+                    continue
+            active.append(i)
+        if planned and not active:
+            if self._all_rejected_since is None:
+                self._all_rejected_since = self._time
+            elif self._time - self._all_rejected_since >= c.relock_time:  # the estimate has gone wrong, not the feet
+                active = planned
+                P[3:6, 3:6] += np.eye(3) * worst
+                self._all_rejected_since = None
+        else:
+            self._all_rejected_since = None
+        # correct with them: per foot the rows of c_i - p, v and c_i,z (self._rows)
+        if active:
+            H = np.vstack([self._rows[i] for i in active])
+            y = np.empty(7 * len(active))
+            variance = np.empty(7 * len(active))
+            for n, i in enumerate(active):
+                s = 6 + 3 * i
+                cx, cy = float(x[s]), float(x[s + 1])
+                nz = 1.0 if self.normal is None else float(self.normal(cx, cy)[2, 2])
+                y[7 * n:7 * n + 3] = rel[i]
+                y[7 * n + 3:7 * n + 6] = -vel[i]
+                y[7 * n + 6] = self.ground(cx, cy) + self.foot_radius / nz
+                variance[7 * n:7 * n + 7] = self._variance / max(weights[i], 0.05) ** 2
+            PHt = P @ H.T
+            S = H @ PHt
+            S[np.diag_indices_from(S)] += variance
+            K = np.linalg.solve(S, PHt.T).T
+            x += K @ (y - H @ x)
+            P = P - K @ PHt.T
+            P = 0.5 * (P + P.T)
+        self.x, self.P = x, P
+
+        q_est = q.copy()
+        q_est[0:3] = x[0:3]
+        quat = pin.Quaternion(R)
+        q_est[3:7] = [quat.x, quat.y, quat.z, quat.w]
+        v_est = v  # (joint rates as measured, the gyro's rate)
+        v_est[0:3] = R.T @ x[3:6]
+        return q_est, v_est
+
+    def __call__(self, m, contact: dict[str, float]) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`update` from a :class:`~harpy_wbc.types.Measurement`."""
+        return self.update(m.imu_rpy, m.imu_gyro, m.imu_accel, m.q, m.v, contact)
+
+
+def estimation_errors(log, estimates: list, estimator: BaseStateEstimator | None = None) -> dict:
+    """The estimate's errors against the simulator's state, for the metrics JSON.
+
+    Args:
+        log: the run's :class:`~harpy_wbc.scenarios.log.SimLog` (its ``t``, ``q``, ``v`` are the simulator's).
+        estimates: ``(t, q, v)`` per tick, what the controller used at time t.
+        estimator: for the count of IMU spikes it ignored.
+
+    Returns ``horizontal_drift_m`` (end and max), ``height_error_m`` (RMS and max), ``velocity_error_mps``
+    (world frame, RMS and max of the norm), ``tilt_error_deg`` (roll and pitch, RMS and max of the norm),
+    ``yaw_error_deg`` (max), ``imu_spikes_ignored``, ``contacts_rejected`` (foot-ticks planned down, found airborne).
+    """
+    index = {round(float(t), 6): k for k, t in enumerate(np.asarray(log.t, dtype=float))}
+    dp, dv, tilt, yaw = [], [], [], []
+    for t, q, v in estimates:
+        k = index.get(round(float(t), 6))
+        if k is None:
+            continue
+        q_true, v_true = log.q[k], log.v[k]
+        R = pin.Quaternion(q_true[6], q_true[3], q_true[4], q_true[5]).toRotationMatrix()
+        R_est = pin.Quaternion(q[6], q[3], q[4], q[5]).toRotationMatrix()
+        dp.append(q[0:3] - q_true[0:3])
+        dv.append(R_est @ v[0:3] - R @ v_true[0:3])
+        e = R @ pin.log3(R.T @ R_est)  # the attitude error as a world-frame rotation vector
+        tilt.append(math.hypot(e[0], e[1]))
+        yaw.append(abs(e[2]))
+    if not dp:
+        return {}
+    dp, dv = np.array(dp), np.array(dv)
+    horizontal = np.hypot(dp[:, 0], dp[:, 1])
+    speed_error = np.linalg.norm(dv, axis=1)
+    tilt, yaw = np.degrees(tilt), np.degrees(yaw)
+
+    def rms(x):
+        return float(np.sqrt(np.mean(np.square(x))))
+
+    out = {"horizontal_drift_m": {"end": round(float(horizontal[-1]), 4), "max": round(float(horizontal.max()), 4)},
+           "height_error_m": {"rms": round(rms(dp[:, 2]), 4), "max": round(float(np.abs(dp[:, 2]).max()), 4)},
+           "velocity_error_mps": {"rms": round(rms(speed_error), 4), "max": round(float(speed_error.max()), 4)},
+           "tilt_error_deg": {"rms": round(rms(tilt), 3), "max": round(float(tilt.max()), 3)},
+           "yaw_error_deg": {"max": round(float(yaw.max()), 3)}}
+    if estimator is not None:
+        out["imu_spikes_ignored"] = int(estimator.spikes)
+        out["contacts_rejected"] = int(estimator.contacts_rejected)
+    return out
