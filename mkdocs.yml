@@ -36,6 +36,7 @@ nav:
       - Kinematics: kinematics.md
       - Gait, estimation, capture point: gait.md
       - The simulated plant: plant.md
+      - The base-state estimator: estimator.md
       - The whole-body QP and the ERG: wbc.md
       - The thruster-augmented LIP and its MPC: mpc.md
       - "Locomotion: MPC -> walker -> QP": locomotion.md

@@ -39,7 +39,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Callable
+from typing import TYPE_CHECKING, Callable
 
 import numpy as np
 import pinocchio as pin
@@ -48,8 +48,12 @@ from harpy_wbc.errors import ParameterError
 from harpy_wbc.model.robot import FOOT_FRAMES, SPRING_JOINTS, HarpyModel
 from harpy_wbc.kinematics.leg import SIDES
 
+if TYPE_CHECKING:
+    from harpy_wbc.scenarios.log import SimLog
+
 GRAVITY = np.array([0.0, 0.0, -9.81])
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+_EYE3 = np.eye(3)
 _FREE_FOOT_VARIANCE = 1.0  # m^2: a foot in the air is this uncertain (1 m), and uncorrelated with the base
 
 
@@ -132,8 +136,6 @@ class BaseStateEstimator:
             h[6, 8 + 3 * i] = 1.0
             self._rows.append(h)
         self._variance = np.array([c.kinematics_noise ** 2] * 3 + [c.slip_noise ** 2] * 3 + [c.ground_noise ** 2])
-        self._F = np.eye(12)
-        self._F[0:3, 3:6] = np.eye(3) * dt
         self._Q = np.zeros(12)
         self._Q[0:3] = c.position_walk ** 2 * dt
         self._Q[3:6] = (c.accel_noise * dt) ** 2  # the accelerometer's error, integrated over the period
@@ -196,13 +198,16 @@ class BaseStateEstimator:
             R, self._gated = R @ pin.exp3(e * min(1.0, self.dt / c.attitude_time_constant)), 0
         self.rotation = pin.Quaternion(R).normalized().toRotationMatrix()  # keep it a rotation
 
-    def update(self, imu_rpy, imu_gyro, imu_accel, q: np.ndarray, v: np.ndarray,
+    def update(self, imu_rpy: np.ndarray, imu_gyro: np.ndarray, imu_accel: np.ndarray, q: np.ndarray, v: np.ndarray,
                contact: dict[str, float]) -> tuple[np.ndarray, np.ndarray]:
         """One control period: the estimated ``(q, v)`` in Pinocchio's layout (joints as measured).
 
         Args:
-            imu_rpy, imu_gyro, imu_accel: the IMU's orientation (rad), rate (rad/s, base) and specific force (m/s^2, base).
-            q, v: the measured configuration and velocity; only their joint and spring entries are read.
+            imu_rpy: the IMU's orientation, roll, pitch, yaw (rad).
+            imu_gyro: its rate (rad/s, base frame).
+            imu_accel: its specific force (m/s^2, base frame).
+            q: the measured configuration; only its joint and spring entries are read.
+            v: the measured velocity; only its joint and spring entries are read.
             contact: per side, the planned contact weight in [0, 1] (0: in the air).
         """
         if not self._started:
@@ -210,7 +215,7 @@ class BaseStateEstimator:
         gyro = np.asarray(imu_gyro, dtype=float)
         accel = np.asarray(imu_accel, dtype=float)
         rpy = np.asarray(imu_rpy, dtype=float)
-        if not (np.all(np.isfinite(gyro)) and np.all(np.isfinite(accel)) and np.all(np.isfinite(rpy))):
+        if not math.isfinite(float(gyro.sum() + accel.sum() + rpy.sum())):  # (a NaN or inf anywhere carries through)
             raise ParameterError(f"IMU reading is not finite: rpy {rpy.tolist()}, gyro {gyro.tolist()}, accel {accel.tolist()}")
         c, dt = self.config, self.dt
         self._attitude(rpy, gyro)
@@ -226,16 +231,16 @@ class BaseStateEstimator:
         x[0:3] += x[3:6] * dt + 0.5 * a * dt * dt
         x[3:6] += a * dt
         weights = [min(max(float(contact.get(side, 0.0)), 0.0), 1.0) for side in SIDES]
-        F = self._F
-        P = F @ P @ F.T
-        P[np.diag_indices(12)] += self._Q
+        P[0:3, :] += dt * P[3:6, :]  # F P F^T with F = [[I, dt I], [0, I]] on (p, v), identity on the feet
+        P[:, 0:3] += dt * P[:, 3:6]
+        P.flat[::13] += self._Q
         for i, w in enumerate(weights):  # a foot in the air: forgotten, put where the legs say
             if w <= 0.0:
                 s = slice(6 + 3 * i, 9 + 3 * i)
                 x[s] = x[0:3] + rel[i]
                 P[s, :] = 0.0
                 P[:, s] = 0.0
-                P[s, s] = np.eye(3) * _FREE_FOOT_VARIANCE
+                P[s, s] = _EYE3 * _FREE_FOOT_VARIANCE
 
         # the planted feet that are down: a loaded spring, or a velocity innovation within the gate
         self._time += dt
@@ -245,7 +250,7 @@ class BaseStateEstimator:
             trust = 1.0 / max(weights[i], 0.05) ** 2
             if q[self.spring_q[i]] < c.loaded_spring:
                 nu = -vel[i] - x[3:6]
-                S = P[3:6, 3:6] + np.eye(3) * (c.slip_noise ** 2 * trust)
+                S = P[3:6, 3:6] + _EYE3 * (c.slip_noise ** 2 * trust)
                 if nu @ np.linalg.solve(S, nu) > c.contact_gate:
                     self.contacts_rejected += 1
                     worst = max(worst, float(nu @ nu))
@@ -256,7 +261,7 @@ class BaseStateEstimator:
                 self._all_rejected_since = self._time
             elif self._time - self._all_rejected_since >= c.relock_time:  # the estimate has gone wrong, not the feet
                 active = planned
-                P[3:6, 3:6] += np.eye(3) * worst
+                P[3:6, 3:6] += _EYE3 * worst
                 self._all_rejected_since = None
         else:
             self._all_rejected_since = None
@@ -275,7 +280,7 @@ class BaseStateEstimator:
                 variance[7 * n:7 * n + 7] = self._variance / max(weights[i], 0.05) ** 2
             PHt = P @ H.T
             S = H @ PHt
-            S[np.diag_indices_from(S)] += variance
+            S.flat[::S.shape[0] + 1] += variance
             K = np.linalg.solve(S, PHt.T).T
             x += K @ (y - H @ x)
             P = P - K @ PHt.T
@@ -295,7 +300,7 @@ class BaseStateEstimator:
         return self.update(m.imu_rpy, m.imu_gyro, m.imu_accel, m.q, m.v, contact)
 
 
-def estimation_errors(log, estimates: list, estimator: BaseStateEstimator | None = None) -> dict:
+def estimation_errors(log: "SimLog", estimates: list, estimator: BaseStateEstimator | None = None) -> dict:
     """The estimate's errors against the simulator's state, for the metrics JSON.
 
     Args:

@@ -23,6 +23,7 @@ from typing import Callable
 
 import numpy as np
 
+from harpy_wbc.estimation.base_state import BaseStateEstimator
 from harpy_wbc.model.robot import HarpyModel
 from harpy_wbc.types import Command, Measurement
 from harpy_wbc.wbc.problem import References, WbcBuilder, WbcConfig
@@ -99,7 +100,7 @@ class WbcController:
     def __init__(self, robot: HarpyModel, reference: Callable[[float, RobotState], References],
                  config: WbcConfig | None = None, solver: str = "daqp",
                  governor: Callable[[float, RobotState, References], References] | None = None,
-                 native: bool | None = None, estimator=None):
+                 native: bool | None = None, estimator: BaseStateEstimator | None = None):
         self.robot = robot
         self.estimator = estimator
         self.contact_plan = {"left": 1.0, "right": 1.0}  # the last tick's planned contact weights (the estimator's)
