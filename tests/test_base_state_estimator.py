@@ -10,7 +10,7 @@ import pytest
 
 from harpy_wbc import scenarios
 from harpy_wbc.errors import ParameterError
-from harpy_wbc.estimation.base_state import BaseStateEstimator, EstimatorConfig
+from harpy_wbc.estimation.base_state import BaseStateEstimator, EstimatorConfig, estimate_errors
 from harpy_wbc.model.robot import load_harpy
 from harpy_wbc.sim.imu import ImuNoise, ImuSensor
 
@@ -116,6 +116,16 @@ def test_an_imu_spike_is_ignored_and_a_lasting_offset_is_taken(robot):
     assert roll == pytest.approx(math.radians(15.0), abs=1e-6)
 
 
+def test_the_contact_tests_mahalanobis_length_is_numpys():
+    from harpy_wbc.estimation.base_state import _mahalanobis3
+
+    rng = np.random.default_rng(4)
+    for _ in range(20):
+        A = rng.normal(size=(3, 3))
+        S, nu = A @ A.T + 0.1 * np.eye(3), rng.normal(size=3)
+        assert _mahalanobis3(S, nu) == pytest.approx(nu @ np.linalg.solve(S, nu), rel=1e-9)
+
+
 def test_the_estimator_refuses_bad_input(robot):
     with pytest.raises(ParameterError, match="before reset"):
         BaseStateEstimator(robot, DT).update(np.zeros(3), np.zeros(3), UP, robot.q_neutral, np.zeros(14), PLANTED)
@@ -129,14 +139,29 @@ def test_the_estimator_refuses_bad_input(robot):
         BaseStateEstimator(robot, 0.0)
 
 
-def test_walking_on_the_estimate_walks_and_the_estimate_tracks_the_simulator():
+def test_walking_on_the_estimate_walks_and_the_estimate_tracks_the_simulator(tmp_path):
     """The walk with ``estimator=on``: the controller sees only the noisy IMU (spikes too), the encoders and its
     planned contacts; it walks (the scenario's own criterion, from MuJoCo's state), and its view of the base stays
-    within a few cm/s and a tenth of a degree of the simulator's."""
-    m = scenarios.run("walk", {"estimator": True}, duration=4.0).metrics
+    within a few cm/s and a tenth of a degree of the simulator's; the plots show it against MuJoCo's."""
+    from harpy_wbc.viz.plots import write_plots
+
+    result = scenarios.run("walk", {"estimator": True}, duration=4.0)
+    m = result.metrics
     assert m["success"] and not m["fell"] and m["limit_violations"] == 0
     e = m["estimator"]
     assert e["imu_spikes_ignored"] > 0  # the thesis's spikes were there, and gated
     assert e["velocity_error_mps"]["rms"] < 0.03 and e["velocity_error_mps"]["max"] < 0.15
     assert e["tilt_error_deg"]["max"] < 0.5 and e["height_error_m"]["max"] < 0.01
     assert e["horizontal_drift_m"]["max"] < 0.05
+    errors = estimate_errors(result.log)  # the log's estimate, row for row against the state at its own time
+    assert len(errors["t"]) == len(result.log.t) - 1 and np.all(np.diff(errors["t"]) > 0)
+    assert (tmp_path / "state_estimate.png") in write_plots(result, tmp_path)
+
+
+def test_the_seed_sets_the_sensor_noise_only_with_the_estimator():
+    """On the simulator's state the seed changes nothing (a noiseless IMU nobody reads); on the estimate it does."""
+    def speed(estimator, seed):
+        return scenarios.run("walk", {"estimator": estimator}, duration=1.5, seed=seed).metrics["mean_speed_mps"]
+
+    assert speed(False, 0) == speed(False, 1)
+    assert speed(True, 0) != speed(True, 1)

@@ -43,8 +43,10 @@ from typing import TYPE_CHECKING, Callable
 
 import numpy as np
 import pinocchio as pin
+from scipy.linalg.lapack import dpotrf as _potrf
+from scipy.linalg.lapack import dpotrs as _potrs
 
-from harpy_wbc.errors import ParameterError
+from harpy_wbc.errors import HarpyError, ParameterError
 from harpy_wbc.model.robot import FOOT_FRAMES, SPRING_JOINTS, HarpyModel
 from harpy_wbc.kinematics.leg import SIDES
 
@@ -100,6 +102,16 @@ class EstimatorConfig:
             raise ParameterError(f"EstimatorConfig.gate_ticks must be an integer >= 1, got {self.gate_ticks!r}")
 
 
+def _mahalanobis3(S: np.ndarray, nu: np.ndarray) -> float:
+    """``nu^T S^-1 nu`` for a symmetric positive 3 x 3 ``S`` (its adjugate, no LAPACK call)."""
+    (a, b, c), (_, d, e), (_, _, f) = S.tolist()
+    x, y, z = nu.tolist()
+    A, B, C = d * f - e * e, c * e - b * f, b * e - c * d
+    det = a * A + b * B + c * C
+    D, E, F = a * f - c * c, b * c - a * e, a * d - b * b
+    return (A * x * x + D * y * y + F * z * z + 2.0 * (B * x * y + C * x * z + E * y * z)) / det
+
+
 class BaseStateEstimator:
     """Base pose and twist from the IMU, the encoders and the planned contacts (module doc).
 
@@ -145,6 +157,11 @@ class BaseStateEstimator:
         self.contacts_rejected = 0  # ticks a planned foot was taken as airborne by the innovation test
         self._all_rejected_since: float | None = None  # s of estimator time: every planned foot rejected since
         self._time = 0.0
+        self._ticks = 0
+        self._H = {}  # the stacked measurement rows per set of planted feet
+        for feet in ((0,), (1,), (0, 1)):
+            self._H[feet] = np.vstack([self._rows[i] for i in feet])
+        self._ground_at: list = [None, None]  # per foot: (x, y, its sphere centre's height there), while it stays put
         self._gated = 0
         self._started = False
 
@@ -163,6 +180,16 @@ class BaseStateEstimator:
         self.P = np.eye(12) * 1e-6
         self.spikes, self._gated, self._started = 0, 0, True
         self.contacts_rejected, self._all_rejected_since, self._time = 0, None, 0.0
+        self._ground_at = [None, None]
+
+    def _surface(self, foot: int, x: float, y: float) -> float:
+        """The height of foot ``foot``'s sphere centre on the terrain under (x, y) (m): ``h + r / n_z``, looked up
+        again only when the foot has moved 1 mm."""
+        cached = self._ground_at[foot]
+        if cached is None or abs(cached[0] - x) > 1e-3 or abs(cached[1] - y) > 1e-3:
+            nz = 1.0 if self.normal is None else float(self.normal(x, y)[2, 2])
+            cached = self._ground_at[foot] = (x, y, self.ground(x, y) + self.foot_radius / nz)
+        return cached[2]
 
     def _feet(self, q: np.ndarray, v: np.ndarray) -> tuple[list[np.ndarray], list[np.ndarray]]:
         """Per foot: the sphere centre from the base (world-aligned, m) and the contact point's velocity relative
@@ -189,14 +216,18 @@ class BaseStateEstimator:
         R = self.rotation @ pin.exp3(gyro * self.dt)
         measured = pin.rpy.rpyToMatrix(*rpy)
         e = pin.log3(R.T @ measured)
-        if np.linalg.norm(e) > c.spike_gate and self._gated + 1 < c.gate_ticks:
+        error = math.sqrt(float(e @ e))
+        if error > c.spike_gate and self._gated + 1 < c.gate_ticks:
             self._gated += 1
             self.spikes += 1
-        elif np.linalg.norm(e) > c.spike_gate:  # gated for gate_ticks in a row: the filter, not the IMU, is off
+        elif error > c.spike_gate:  # gated for gate_ticks in a row: the filter, not the IMU, is off
             R, self._gated = measured, 0
         else:
             R, self._gated = R @ pin.exp3(e * min(1.0, self.dt / c.attitude_time_constant)), 0
-        self.rotation = pin.Quaternion(R).normalized().toRotationMatrix()  # keep it a rotation
+        self._ticks += 1
+        if self._ticks % 256 == 0:  # keep it a rotation (products of exp3 drift by about 1e-16 a tick)
+            R = pin.Quaternion(R).normalized().toRotationMatrix()
+        self.rotation = R
 
     def update(self, imu_rpy: np.ndarray, imu_gyro: np.ndarray, imu_accel: np.ndarray, q: np.ndarray, v: np.ndarray,
                contact: dict[str, float]) -> tuple[np.ndarray, np.ndarray]:
@@ -251,7 +282,7 @@ class BaseStateEstimator:
             if q[self.spring_q[i]] < c.loaded_spring:
                 nu = -vel[i] - x[3:6]
                 S = P[3:6, 3:6] + _EYE3 * (c.slip_noise ** 2 * trust)
-                if nu @ np.linalg.solve(S, nu) > c.contact_gate:
+                if _mahalanobis3(S, nu) > c.contact_gate:
                     self.contacts_rejected += 1
                     worst = max(worst, float(nu @ nu))
                     continue
@@ -267,21 +298,22 @@ class BaseStateEstimator:
             self._all_rejected_since = None
         # correct with them: per foot the rows of c_i - p, v and c_i,z (self._rows)
         if active:
-            H = np.vstack([self._rows[i] for i in active])
+            H = self._H[tuple(active)]
             y = np.empty(7 * len(active))
             variance = np.empty(7 * len(active))
             for n, i in enumerate(active):
                 s = 6 + 3 * i
-                cx, cy = float(x[s]), float(x[s + 1])
-                nz = 1.0 if self.normal is None else float(self.normal(cx, cy)[2, 2])
                 y[7 * n:7 * n + 3] = rel[i]
                 y[7 * n + 3:7 * n + 6] = -vel[i]
-                y[7 * n + 6] = self.ground(cx, cy) + self.foot_radius / nz
+                y[7 * n + 6] = self._surface(i, float(x[s]), float(x[s + 1]))
                 variance[7 * n:7 * n + 7] = self._variance / max(weights[i], 0.05) ** 2
             PHt = P @ H.T
             S = H @ PHt
             S.flat[::S.shape[0] + 1] += variance
-            K = np.linalg.solve(S, PHt.T).T
+            factor, info = _potrf(S, lower=1, clean=0)  # S is symmetric positive: Cholesky (numpy's general solve
+            if info != 0:  # took 45 us here against potrs' few: LAPACK through scipy, measured in the loop)
+                raise HarpyError(f"estimator innovation covariance is not positive definite (LAPACK info {info})")
+            K = _potrs(factor, PHt.T, lower=1)[0].T
             x += K @ (y - H @ x)
             P = P - K @ PHt.T
             P = 0.5 * (P + P.T)
@@ -300,38 +332,48 @@ class BaseStateEstimator:
         return self.update(m.imu_rpy, m.imu_gyro, m.imu_accel, m.q, m.v, contact)
 
 
-def estimation_errors(log: "SimLog", estimates: list, estimator: BaseStateEstimator | None = None) -> dict:
-    """The estimate's errors against the simulator's state, for the metrics JSON.
+def estimate_errors(log: "SimLog") -> dict:
+    """Per tick, the estimate's error against the simulator's state at the same time (arrays, SI, world frame).
 
-    Args:
-        log: the run's :class:`~harpy_wbc.scenarios.log.SimLog` (its ``t``, ``q``, ``v`` are the simulator's).
-        estimates: ``(t, q, v)`` per tick, what the controller used at time t.
-        estimator: for the count of IMU spikes it ignored.
-
-    Returns ``horizontal_drift_m`` (end and max), ``height_error_m`` (RMS and max), ``velocity_error_mps``
-    (world frame, RMS and max of the norm), ``tilt_error_deg`` (roll and pitch, RMS and max of the norm),
-    ``yaw_error_deg`` (max), ``imu_spikes_ignored``, ``contacts_rejected`` (foot-ticks planned down, found airborne).
+    Returns ``t`` (s), ``position`` (n x 3, m), ``velocity`` (n x 3, m/s), ``attitude`` (n x 3, rad: the error as a
+    world-frame rotation vector, x and y the tilt, z the yaw), and ``true_velocity`` (n x 3, m/s); empty without the
+    log's estimate columns (``estimate_t``, ``estimate_q``, ``estimate_v``).
     """
+    if not log.has("estimate_t"):
+        return {}
     index = {round(float(t), 6): k for k, t in enumerate(np.asarray(log.t, dtype=float))}
-    dp, dv, tilt, yaw = [], [], [], []
-    for t, q, v in estimates:
-        k = index.get(round(float(t), 6))
-        if k is None:
-            continue
+    rows = [(j, index[round(float(t), 6)]) for j, t in enumerate(log.estimate_t) if round(float(t), 6) in index]
+    t, dp, dv, de, vt = [], [], [], [], []
+    for j, k in rows:
+        q, v = log.estimate_q[j], log.estimate_v[j]
         q_true, v_true = log.q[k], log.v[k]
         R = pin.Quaternion(q_true[6], q_true[3], q_true[4], q_true[5]).toRotationMatrix()
         R_est = pin.Quaternion(q[6], q[3], q[4], q[5]).toRotationMatrix()
+        t.append(log.t[k])
         dp.append(q[0:3] - q_true[0:3])
-        dv.append(R_est @ v[0:3] - R @ v_true[0:3])
-        e = R @ pin.log3(R.T @ R_est)  # the attitude error as a world-frame rotation vector
-        tilt.append(math.hypot(e[0], e[1]))
-        yaw.append(abs(e[2]))
-    if not dp:
+        vt.append(R @ v_true[0:3])
+        dv.append(R_est @ v[0:3] - vt[-1])
+        de.append(R @ pin.log3(R.T @ R_est))
+    return {"t": np.array(t), "position": np.array(dp).reshape(-1, 3), "velocity": np.array(dv).reshape(-1, 3),
+            "attitude": np.array(de).reshape(-1, 3), "true_velocity": np.array(vt).reshape(-1, 3)}
+
+
+def estimation_errors(log: "SimLog", estimator: BaseStateEstimator | None = None) -> dict:
+    """The estimate's errors against the simulator's state (:func:`estimate_errors`), for the metrics JSON.
+
+    Returns ``horizontal_drift_m`` (end and max), ``height_error_m`` (RMS and max), ``velocity_error_mps``
+    (world frame, RMS and max of the norm), ``tilt_error_deg`` (roll and pitch, RMS and max of the norm),
+    ``yaw_error_deg`` (max), and with the ``estimator`` ``imu_spikes_ignored`` and ``contacts_rejected`` (foot-ticks
+    planned down, found airborne).
+    """
+    e = estimate_errors(log)
+    if not e or not len(e["t"]):
         return {}
-    dp, dv = np.array(dp), np.array(dv)
+    dp = e["position"]
     horizontal = np.hypot(dp[:, 0], dp[:, 1])
-    speed_error = np.linalg.norm(dv, axis=1)
-    tilt, yaw = np.degrees(tilt), np.degrees(yaw)
+    speed_error = np.linalg.norm(e["velocity"], axis=1)
+    tilt = np.degrees(np.hypot(e["attitude"][:, 0], e["attitude"][:, 1]))
+    yaw = np.degrees(np.abs(e["attitude"][:, 2]))
 
     def rms(x):
         return float(np.sqrt(np.mean(np.square(x))))

@@ -145,26 +145,18 @@ def walking_setup(params: dict, seed: int, *, terrain: Terrain | None = None, wa
         estimator.reset(q0)  # the world frame is where the robot starts, at rest
     controller = WalkingController(robot, walk, config, governor=governor, estimator=estimator)
     nominal = float(robot.q_neutral[2])
-    estimates: list = []  # (t, q, v) the controller used, for its error against the simulator's
-
-    def record_estimate(plant_now) -> None:
-        if controller.estimate is not None:
-            estimates.append(controller.estimate)
-        if monitor is not None:
-            monitor(plant_now)
 
     def extra_metrics(log) -> dict:
         out = {"steps": walk.steps, "late_touchdowns": walk.late_touchdowns,
                "mean_thrust_n": round(float(np.mean(log.thrust.sum(axis=1))), 2)}
         if estimator is not None:
-            out["estimator"] = estimation_errors(log, estimates, estimator)
+            out["estimator"] = estimation_errors(log, estimator)
         if extra is not None:
             out.update(extra(log, walk, controller))
         return out
 
     return ScenarioSetup(plant, controller, success or (lambda log, m: not m["fell"]), nominal,
-                         travel_direction=travel, walk_start=START_TIME, extra_metrics=extra_metrics,
-                         monitor=record_estimate if estimate else monitor)
+                         travel_direction=travel, walk_start=START_TIME, extra_metrics=extra_metrics, monitor=monitor)
 
 
 def _speed_ok(measured: float, commanded: float) -> bool:

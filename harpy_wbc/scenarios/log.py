@@ -16,7 +16,8 @@ class SimLog:
     ``thrust`` and ``thrust_cmd`` (n x 2, N); ``joint_cmd`` and ``joint_q`` (n x 6, rad);
     ``joint_torque`` (n x 6, N m, what the drives applied); ``joint_vel`` (n x 6, rad/s);
     ``imu_rpy`` (n x 3, rad, raw); ``pitch_f``, ``roll_f`` (rad, filtered); ``capture`` (n x 2, m);
-    ``tick_us`` (controller time per tick, microseconds).
+    ``tick_us`` (controller time per tick, microseconds); with a base-state estimator, ``estimate_t``, ``estimate_q``,
+    ``estimate_v``: the base the controller used, estimated at the time of the row before (its measurement's).
     """
 
     rows: dict = field(default_factory=dict)

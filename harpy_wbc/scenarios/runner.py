@@ -104,6 +104,9 @@ def run_setup(setup: ScenarioSetup, scenario: str, params: dict, duration: float
             capture=[internals.get("capture_x", np.nan), internals.get("capture_y", np.nan)],
             tick_us=tick_us,
         )
+        estimate = getattr(controller, "estimate", None)
+        if estimate is not None:  # what the controller took the base to be at the measurement's time (before this step)
+            log.append(estimate_t=estimate[0], estimate_q=estimate[1], estimate_v=estimate[2])
         if fall_time is None and fallen(measurement.q[:3], rpy, other, setup.nominal_height, plant.config.terrain.height):
             fall_time = measurement.t
         if fall_time is not None and measurement.t > fall_time + STOP_AFTER_FALL_S:

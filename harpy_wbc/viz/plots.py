@@ -7,7 +7,9 @@
 * ``body_height_thrust.png``: base height and each fan's thrust (thesis fig. "Body position and thruster force");
 * ``ground_reaction_forces.png``: normal and tangential force per foot, from MuJoCo's contacts;
 * ``pitch_roll.png``: raw and filtered IMU pitch and roll (thesis fig. "Filtered pitch and roll data");
-* ``capture_point.png``: the capture law's foot offsets (thesis fig. "Capture point co-ordinate generation").
+* ``capture_point.png``: the capture law's foot offsets (thesis fig. "Capture point co-ordinate generation");
+* ``state_estimate.png`` (with ``estimator=on``): the base velocity the controller estimated against MuJoCo's, its
+  error, the tilt and yaw errors and the horizontal drift.
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from harpy_wbc.estimation.base_state import estimate_errors  # noqa: E402
 from harpy_wbc.model.robot import LEG_JOINTS  # noqa: E402
 
 COLORS = {"left": "tab:blue", "right": "tab:red"}
@@ -105,4 +108,27 @@ def write_plots(result, directory: str | Path) -> list[Path]:
     ax.grid(alpha=0.3)
     ax.legend(loc="upper right", fontsize=8)
     paths.append(_save(fig, out / "capture_point.png"))
+
+    errors = estimate_errors(log)
+    if errors and len(errors["t"]):  # the controller ran on the base-state estimator: its view against MuJoCo's
+        te = errors["t"]
+        fig, (ax1, ax2, ax3) = plt.subplots(3, 1, figsize=(8, 7.5), sharex=True)
+        for k, (axis, color) in enumerate((("x", "tab:blue"), ("y", "tab:orange"), ("z", "tab:green"))):
+            ax1.plot(te, errors["true_velocity"][:, k], color=color, lw=1.0, label=f"{axis} (MuJoCo)")
+            ax1.plot(te, errors["true_velocity"][:, k] + errors["velocity"][:, k], color="k", lw=0.6, ls="--",
+                     label="estimate" if k == 0 else None)
+            ax2.plot(te, errors["velocity"][:, k], color=color, lw=0.8, label=axis)
+        ax1.set_ylabel("base velocity (m/s)")
+        ax1.set_title(f"{name}: the controller's base estimate against MuJoCo's state")
+        ax2.set_ylabel("velocity error (m/s)")
+        ax3.plot(te, np.degrees(np.hypot(errors["attitude"][:, 0], errors["attitude"][:, 1])), "k", lw=0.8, label="tilt (deg)")
+        ax3.plot(te, np.degrees(errors["attitude"][:, 2]), "tab:purple", lw=0.8, label="yaw (deg)")
+        ax3.plot(te, 100.0 * np.hypot(errors["position"][:, 0], errors["position"][:, 1]), "tab:red", lw=0.8,
+                 label="horizontal drift (cm)")
+        ax3.set_ylabel("attitude error (deg), drift (cm)")
+        ax3.set_xlabel("time (s)")
+        for ax in (ax1, ax2, ax3):
+            ax.grid(alpha=0.3)
+            ax.legend(loc="upper right", fontsize=7, ncol=4)
+        paths.append(_save(fig, out / "state_estimate.png"))
     return paths
