@@ -80,21 +80,21 @@ def test_with_no_foot_down_the_base_flies_the_accelerometers_parabola(robot):
 
 
 def test_planted_feet_bring_a_wrong_velocity_to_rest(robot):
-    """Standing still with a wrong start velocity (0.3 m/s), the filter sure of it: the feet's
+    """Standing still with a wrong start velocity (0.6 m/s), the filter sure of it: the feet's
     innovations fail the contact test (the filter thinks they move), so they are rejected until ``relock_time``, then
-    taken again and the estimate comes to the truth within another 0.1 s."""
+    taken again and the estimate comes to the truth within another 0.2 s."""
     q_true = robot.q_neutral.copy()
     v_true = np.zeros(robot.model.nv)
     est = BaseStateEstimator(robot, DT)
     q_start = q_true.copy()
     v_start = v_true.copy()
-    v_start[0:3] = [0.3, 0.0, 0.0]
+    v_start[0:3] = [0.6, 0.0, 0.0]
     est.reset(q_start, v_start)
     relock = int(round(est.config.relock_time / DT))
     for _ in range(relock - 5):
         q, v = est.update(np.zeros(3), np.zeros(3), UP, q_true, v_true, PLANTED)
-    assert np.linalg.norm(v[0:3]) == pytest.approx(0.3) and est.contacts_rejected == 2 * (relock - 5)
-    for _ in range(55):
+    assert np.linalg.norm(v[0:3]) == pytest.approx(0.6) and est.contacts_rejected == 2 * (relock - 5)
+    for _ in range(105):
         q, v = est.update(np.zeros(3), np.zeros(3), UP, q_true, v_true, PLANTED)
     assert np.linalg.norm(v[0:3]) < 0.01
 

@@ -71,7 +71,9 @@ class EstimatorConfig:
         position_walk: m/sqrt(s), the base position's own random walk.
         foot_walk: m/sqrt(s), a planted foot's random walk (slip, rolling).
         kinematics_noise: m, the foot's position from the encoders and the link lengths.
-        slip_noise: m/s, the planted foot's velocity (a sphere rolls, a loaded foot creeps).
+        slip_noise: m/s, the planted foot's velocity: a loaded foot sinks into MuJoCo's soft floor (0.06 m/s RMS in
+            stance), slips and rolls. 0.1 measured better than 0.05 (the 35 deg slope on the estimate: 5 of 6 seeds
+            against 3; the legs alone's 1 N s pushes 14 of 16 against 11); 0.2 gave 6 of 6 and 13 of 16.
         ground_noise: m, the foot's height on the terrain.
         contact_gate: a planted foot whose velocity innovation's squared Mahalanobis length exceeds this is taken
             as airborne (16.3: the chi-square test of 3 degrees of freedom at 99.9 %).
@@ -86,7 +88,7 @@ class EstimatorConfig:
     position_walk: float = 0.001
     foot_walk: float = 0.01
     kinematics_noise: float = 0.005
-    slip_noise: float = 0.05
+    slip_noise: float = 0.1
     ground_noise: float = 0.005
     contact_gate: float = 16.3
     loaded_spring: float = 0.001
