@@ -30,7 +30,7 @@ class Measurement:
         foot_forces: ground reaction force on each foot, world frame (N), from the simulator's contacts.
         thrust: thrust each fan produces now (N), after its spin-up lag and any failure.
         imu_accel: the IMU's accelerometer, specific force in the base frame (m/s^2, ``R^T (a - g)``: +9.81 along
-            the base's z at rest), averaged over the control period, noisy.
+            the base's z at rest), averaged over the control period, noisy; None from a source without one.
     """
 
     t: float
@@ -40,7 +40,7 @@ class Measurement:
     imu_gyro: np.ndarray
     foot_forces: dict
     thrust: np.ndarray
-    imu_accel: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    imu_accel: np.ndarray | None = None
 
 
 @dataclass

@@ -133,6 +133,12 @@ def test_the_estimator_refuses_bad_input(robot):
     est.reset(robot.q_neutral)
     with pytest.raises(ParameterError, match="not finite"):
         est.update(np.array([np.nan, 0, 0]), np.zeros(3), UP, robot.q_neutral, np.zeros(14), PLANTED)
+    from harpy_wbc.types import Measurement
+
+    no_accelerometer = Measurement(t=0.0, q=robot.q_neutral, v=np.zeros(14), imu_rpy=np.zeros(3), imu_gyro=np.zeros(3),
+                                   foot_forces={}, thrust=np.zeros(2))
+    with pytest.raises(ParameterError, match="accelerometer"):
+        est(no_accelerometer, PLANTED)
     with pytest.raises(ParameterError, match="slip_noise"):
         EstimatorConfig(slip_noise=0.0)
     with pytest.raises(ParameterError, match="dt"):

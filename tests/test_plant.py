@@ -216,3 +216,23 @@ def test_nan_command_never_reaches_the_actuators(plant):
     plant.reset()
     with pytest.raises(ParameterError, match="not finite"):
         plant.step(Command(joint_position=np.full(6, np.nan)))
+
+
+def test_the_measured_base_velocity_is_the_base_frame_origins(robot):
+    """Pinocchio's free flyer moves the base frame's origin: the plant's measured ``v[0:3]`` is that point's velocity
+    (base frame), the free joint's own, not the base body's centre of mass's (7 cm above it) as MuJoCo's ``mjOBJ_BODY``
+    would give; checked spinning, where the two differ by w x r, and against the origin's finite difference."""
+    plant = HarpyPlant(PlantConfig(drive_mode="torque", imu_noise=QUIET), robot)
+    q = robot.q_neutral.copy()
+    q[2] = 1.5  # in the air: nothing touches
+    v = np.zeros(robot.model.nv)
+    v[0:3], v[3:6] = [0.1, -0.2, 0.3], [0.4, 0.8, -0.3]
+    m = plant.reset(q, v)
+    _, R = plant.base_pose()
+    assert np.allclose(R @ m.v[0:3], plant.data.qvel[0:3], atol=1e-12)
+    assert np.allclose(m.v, v, atol=1e-9)  # what reset was given comes back
+    before = plant.data.qpos[0:3].copy()  # (the free joint's position: the base frame's origin)
+    world_velocity = R @ m.v[0:3]
+    m = plant.step(Command())
+    moved = (plant.data.qpos[0:3] - before) / plant.config.control_dt
+    assert np.allclose(moved, world_velocity + np.array([0, 0, -9.81]) * plant.config.control_dt / 2, atol=2e-2)

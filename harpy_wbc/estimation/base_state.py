@@ -52,6 +52,7 @@ from harpy_wbc.kinematics.leg import SIDES
 
 if TYPE_CHECKING:
     from harpy_wbc.scenarios.log import SimLog
+    from harpy_wbc.types import Measurement
 
 GRAVITY = np.array([0.0, 0.0, -9.81])
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
@@ -141,14 +142,14 @@ class BaseStateEstimator:
         self.x = np.zeros(12)
         self.P = np.eye(12) * 1e-6
         c = self.config
-        self._rows = []  # per foot, the measurement rows of its state (module doc): c_i - p (3), v (3), c_i,z (1)
+        rows = []  # per foot, the measurement rows of its state (module doc): c_i - p (3), v (3), c_i,z (1)
         for i in range(2):
             h = np.zeros((7, 12))
             h[0:3, 6 + 3 * i:9 + 3 * i] = np.eye(3)
             h[0:3, 0:3] = -np.eye(3)
             h[3:6, 3:6] = np.eye(3)
             h[6, 8 + 3 * i] = 1.0
-            self._rows.append(h)
+            rows.append(h)
         self._variance = np.array([c.kinematics_noise ** 2] * 3 + [c.slip_noise ** 2] * 3 + [c.ground_noise ** 2])
         self._Q = np.zeros(12)
         self._Q[0:3] = c.position_walk ** 2 * dt
@@ -160,9 +161,7 @@ class BaseStateEstimator:
         self._all_rejected_since: float | None = None  # s of estimator time: every planned foot rejected since
         self._time = 0.0
         self._ticks = 0
-        self._H = {}  # the stacked measurement rows per set of planted feet
-        for feet in ((0,), (1,), (0, 1)):
-            self._H[feet] = np.vstack([self._rows[i] for i in feet])
+        self._H = {feet: np.vstack([rows[i] for i in feet]) for feet in ((0,), (1,), (0, 1))}  # per set of planted feet
         self._ground_at: list = [None, None]  # per foot: (x, y, its sphere centre's height there), while it stays put
         self._gated = 0
         self._started = False
@@ -182,7 +181,7 @@ class BaseStateEstimator:
         self.P = np.eye(12) * 1e-6
         self.spikes, self._gated, self._started = 0, 0, True
         self.contacts_rejected, self._all_rejected_since, self._time = 0, None, 0.0
-        self._ground_at = [None, None]
+        self._ground_at, self._ticks = [None, None], 0
 
     def _surface(self, foot: int, x: float, y: float) -> float:
         """The height of foot ``foot``'s sphere centre on the terrain under (x, y) (m): ``h + r / n_z``, looked up
@@ -298,7 +297,7 @@ class BaseStateEstimator:
                 self._all_rejected_since = None
         else:
             self._all_rejected_since = None
-        # correct with them: per foot the rows of c_i - p, v and c_i,z (self._rows)
+        # correct with them: per foot the rows of c_i - p, v and c_i,z (self._H)
         if active:
             H = self._H[tuple(active)]
             y = np.empty(7 * len(active))
@@ -329,8 +328,10 @@ class BaseStateEstimator:
         v_est[0:3] = R.T @ x[3:6]
         return q_est, v_est
 
-    def __call__(self, m, contact: dict[str, float]) -> tuple[np.ndarray, np.ndarray]:
+    def __call__(self, m: "Measurement", contact: dict[str, float]) -> tuple[np.ndarray, np.ndarray]:
         """:meth:`update` from a :class:`~harpy_wbc.types.Measurement`."""
+        if m.imu_accel is None:
+            raise ParameterError("the base-state estimator needs the IMU's accelerometer: Measurement.imu_accel is None")
         return self.update(m.imu_rpy, m.imu_gyro, m.imu_accel, m.q, m.v, contact)
 
 
