@@ -99,6 +99,30 @@ def test_planted_feet_bring_a_wrong_velocity_to_rest(robot):
     assert np.linalg.norm(v[0:3]) < 0.01
 
 
+def test_after_a_flight_a_foot_counts_once_its_spring_is_loaded(robot):
+    """0.5 s airborne (held up: the accelerometer reads g), then both feet planned down while their springs read no load and their velocity would pass the
+    contact test: the estimate flies on as if no foot were down (a jump's walker lands by estimated clearance, which may
+    be early); without the flight rule the same feet would count; with a loaded spring they do."""
+    q0 = _level(robot)
+    v0 = np.zeros(robot.model.nv)
+    v0[0:3] = [0.05, 0.0, -0.02]  # slow enough that the no-slip row's innovation passes the test
+    flying, landing = BaseStateEstimator(robot, DT), BaseStateEstimator(robot, DT)
+    no_rule = BaseStateEstimator(robot, DT, config=EstimatorConfig(flight_time=100.0))
+    for est in (flying, landing, no_rule):
+        est.reset(q0, v0)
+        for _ in range(250):
+            est.update(np.zeros(3), np.zeros(3), UP, q0, v0, AIRBORNE)
+    q_free, _ = flying.update(np.zeros(3), np.zeros(3), UP, q0, v0, AIRBORNE)
+    q_planned, _ = landing.update(np.zeros(3), np.zeros(3), UP, q0, v0, PLANTED)
+    assert np.allclose(q_planned[0:3], q_free[0:3], atol=1e-12) and landing.contacts_rejected == 2
+    q_no_rule, _ = no_rule.update(np.zeros(3), np.zeros(3), UP, q0, v0, PLANTED)
+    assert np.abs(q_no_rule[0:3] - q_free[0:3]).max() > 1e-4 and no_rule.contacts_rejected == 0
+    loaded = q0.copy()
+    loaded[[robot.q_index["left_ankle_spring"], robot.q_index["right_ankle_spring"]]] = 0.005
+    q_down, v_down = landing.update(np.zeros(3), np.zeros(3), UP, loaded, v0, PLANTED)
+    assert abs(q_down[2] - flying.update(np.zeros(3), np.zeros(3), UP, loaded, v0, AIRBORNE)[0][2]) > 1e-3
+
+
 def test_an_imu_spike_is_ignored_and_a_lasting_offset_is_taken(robot):
     """A 15 deg spike for one sample moves the attitude by nothing; an offset held ``gate_ticks`` is accepted."""
     q0 = robot.q_neutral.copy()

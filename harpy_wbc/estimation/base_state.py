@@ -30,7 +30,10 @@ foot's whole velocity. Each planted foot's velocity innovation :math:`\nu_i` is 
 the foot is taken as airborne for the tick, unless its ankle spring is compressed past ``loaded_spring`` (the
 spring's preload is passed only under load: a sensor of contact that cannot hop). Feet planned down but all
 rejected for ``relock_time`` are taken as down again, with the base velocity's variance raised to the innovation's
-(the estimate, not the feet, has gone wrong: a filter that rejects every foot would never come back). A foot in the air is forgotten: its
+(the estimate, not the feet, has gone wrong: a filter that rejects every foot would never come back). After a flight
+(no foot down for ``flight_time``) a planned foot counts only once its spring is loaded: the landing's plan comes from
+the estimated clearance, which drifted in the air, and the velocity's variance has grown enough to pass a foot that is
+still swinging down. A foot in the air is forgotten: its
 centre is put at :math:`p + R r_i` with a large variance and no correlation, so it lands without pulling the base. The horizontal position is unobservable (only its rate is
 measured): it drifts, as on a robot without vision. Units SI; ``q``/``v`` in Pinocchio's layout.
 """
@@ -80,6 +83,9 @@ class EstimatorConfig:
             as airborne (16.3: the chi-square test of 3 degrees of freedom at 99.9 %).
         loaded_spring: m, an ankle spring compressed past this is loaded: its foot is down whatever the test says.
         relock_time: s, planned feet all rejected this long are accepted again (longer than a hop).
+        flight_time: s, with no foot down this long the robot has flown: the first feet planned down after it count
+            only once their springs are loaded (a jump's walker lands a foot by its estimated clearance, which has
+            drifted in the flight, and after it the velocity's variance lets an airborne foot pass the test).
     """
 
     attitude_time_constant: float = 0.5
@@ -94,10 +100,12 @@ class EstimatorConfig:
     contact_gate: float = 16.3
     loaded_spring: float = 0.001
     relock_time: float = 0.2
+    flight_time: float = 0.3
 
     def __post_init__(self):
         for name in ("attitude_time_constant", "spike_gate", "accel_noise", "position_walk", "foot_walk",
-                     "kinematics_noise", "slip_noise", "ground_noise", "contact_gate", "loaded_spring", "relock_time"):
+                     "kinematics_noise", "slip_noise", "ground_noise", "contact_gate", "loaded_spring", "relock_time",
+                     "flight_time"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise ParameterError(f"EstimatorConfig.{name} must be a positive number, got {value!r}")
@@ -160,6 +168,7 @@ class BaseStateEstimator:
         self.contacts_rejected = 0  # ticks a planned foot was taken as airborne by the innovation test
         self._all_rejected_since: float | None = None  # s of estimator time: every planned foot rejected since
         self._time = 0.0
+        self._last_down = 0.0  # s of estimator time: the last tick a foot was taken as down
         self._ticks = 0
         self._H = {feet: np.vstack([rows[i] for i in feet]) for feet in ((0,), (1,), (0, 1))}  # per set of planted feet
         self._ground_at: list = [None, None]  # per foot: (x, y, its sphere centre's height there), while it stays put
@@ -181,7 +190,7 @@ class BaseStateEstimator:
         self.P = np.eye(12) * 1e-6
         self.spikes, self._gated, self._started = 0, 0, True
         self.contacts_rejected, self._all_rejected_since, self._time = 0, None, 0.0
-        self._ground_at, self._ticks = [None, None], 0
+        self._ground_at, self._ticks, self._last_down = [None, None], 0, 0.0
 
     def _surface(self, foot: int, x: float, y: float) -> float:
         """The height of foot ``foot``'s sphere centre on the terrain under (x, y) (m): ``h + r / n_z``, looked up
@@ -277,10 +286,14 @@ class BaseStateEstimator:
         # the planted feet that are down: a loaded spring, or a velocity innovation within the gate
         self._time += dt
         planned = [i for i, w in enumerate(weights) if w > 0.0]
+        landing = self._time - self._last_down > c.flight_time  # after a flight only a loaded foot is down
         active, worst = [], 0.0
         for i in planned:
             trust = 1.0 / max(weights[i], 0.05) ** 2
             if q[self.spring_q[i]] < c.loaded_spring:
+                if landing:
+                    self.contacts_rejected += 1
+                    continue
                 nu = -vel[i] - x[3:6]
                 S = P[3:6, 3:6] + _EYE3 * (c.slip_noise ** 2 * trust)
                 if _mahalanobis3(S, nu) > c.contact_gate:
@@ -297,6 +310,8 @@ class BaseStateEstimator:
                 self._all_rejected_since = None
         else:
             self._all_rejected_since = None
+        if active:
+            self._last_down = self._time
         # correct with them: per foot the rows of c_i - p, v and c_i,z (self._H)
         if active:
             H = self._H[tuple(active)]
