@@ -17,6 +17,7 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 from harpy_wbc import scenarios
+from harpy_wbc.cli import parse_sets
 
 KEEP = ("success", "fell", "fall_time_s", "mean_speed_mps", "distance_m", "max_foot_slip_m", "max_lateral_drift_m",
         "thrust_energy_j", "joint_energy_j", "cost_of_transport", "realtime_factor", "limit_violations", "qp_failures", "recovered",
@@ -59,7 +60,7 @@ def main() -> None:
                         help="a key every run takes (estimator=on, say)")
     parser.add_argument("--seed", type=int, default=0, help="the runs' seed (the sensor noise's, with estimator=on)")
     args = parser.parse_args()
-    common = dict(item.split("=", 1) for item in args.set)
+    common = parse_sets(args.set)
     with ProcessPoolExecutor(args.workers) as pool:
         results = list(pool.map(_run, [(n, {**p, **common}, d, args.seed) for n, p, d in jobs(args.quick)]))
     for name, params, m in results:

@@ -15,6 +15,7 @@ import argparse
 import statistics
 
 from harpy_wbc import scenarios
+from harpy_wbc.cli import parse_sets
 
 CASES = (("walk", {}), ("slope", {"slope_deg": 30}), ("jump", {}), ("push", {}), ("lunar", {}), ("thruster-failure", {}))
 
@@ -25,7 +26,7 @@ def main() -> None:
     parser.add_argument("--duration", type=float, default=6.0)
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="a key every run takes")
     args = parser.parse_args()
-    common = dict(item.split("=", 1) for item in args.set)
+    common = parse_sets(args.set)
     print("| scenario | best | median |")
     print("|---|---|---|")
     for name, params in CASES:

@@ -21,6 +21,7 @@ import os
 from concurrent.futures import ProcessPoolExecutor
 
 from harpy_wbc import scenarios
+from harpy_wbc.cli import parse_sets
 
 TIMES = (2.0, 2.5, 3.0, 3.5, 4.0, 4.5, 5.0)
 
@@ -44,7 +45,7 @@ def main() -> None:
     args = parser.parse_args()
     if args.deterministic:  # read by the workers' MpcConfig (harpy_wbc.mpc.lip_mpc.default_budget)
         os.environ["HARPY_WBC_MPC_BUDGET_S"] = "10"
-    extra = dict(item.split("=", 1) for item in args.set)
+    extra = parse_sets(args.set)
     reactions = tuple(args.reactions.split(","))
     times = tuple(float(t) for t in args.times.split(","))
     jobs = [(r, f, t, extra) for r in reactions for f in ("left", "right") for t in times]

@@ -75,7 +75,8 @@ def _cmd_list(args) -> int:
     return 0
 
 
-def _parse_sets(items: list[str]) -> dict[str, str]:
+def parse_sets(items: list[str]) -> dict[str, str]:
+    """``--set KEY=VALUE`` items as a dict of strings (the scenario parses each value); a malformed item is refused."""
     out = {}
     for item in items:
         if "=" not in item:
@@ -115,7 +116,7 @@ def _cmd_run(args) -> int:
     from harpy_wbc import scenarios
 
     scenario = scenarios.get_scenario(args.name)
-    overrides = _parse_sets(args.set or [])
+    overrides = parse_sets(args.set or [])
     scenario.resolve(overrides)  # fail fast on bad keys, before any set-up
     if args.duration is not None and not 0.0 < args.duration <= 600.0:
         raise ParameterError(f"--duration must be in (0, 600] s, got {args.duration}")
