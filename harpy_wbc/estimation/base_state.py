@@ -33,8 +33,8 @@ rejected for ``relock_time`` are taken as down again, with the base velocity's v
 (the estimate, not the feet, has gone wrong: a filter that rejects every foot would never come back). After a flight
 (no foot down for ``flight_time``) a planned foot counts only once its spring is loaded: the landing's plan comes from
 the estimated clearance, which drifted in the air, and the velocity's variance has grown enough to pass a foot that is
-still swinging down. A foot in the air is forgotten: its
-centre is put at :math:`p + R r_i` with a large variance and no correlation, so it lands without pulling the base. The horizontal position is unobservable (only its rate is
+still swinging down. A foot in the air is forgotten: its centre is put at :math:`p + R r_i` with a large variance and
+no correlation, so it lands without pulling the base. The horizontal position is unobservable (only its rate is
 measured): it drifts, as on a robot without vision. Units SI; ``q``/``v`` in Pinocchio's layout.
 """
 
@@ -61,6 +61,11 @@ GRAVITY = np.array([0.0, 0.0, -9.81])
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 _EYE3 = np.eye(3)
 _FREE_FOOT_VARIANCE = 1.0  # m^2: a foot in the air is this uncertain (1 m), and uncorrelated with the base
+
+
+def _base_rotation(q: np.ndarray) -> np.ndarray:
+    """The base's rotation matrix (world from base) of a configuration in Pinocchio's layout (quaternion x, y, z, w)."""
+    return pin.Quaternion(q[6], q[3], q[4], q[5]).normalized().toRotationMatrix()
 
 
 @dataclass
@@ -179,7 +184,7 @@ class BaseStateEstimator:
     def reset(self, q: np.ndarray, v: np.ndarray | None = None) -> None:
         """Start from the pose ``q`` (and velocity ``v``) in Pinocchio's layout: the world is where the robot starts."""
         q = np.asarray(q, dtype=float)
-        self.rotation = pin.Quaternion(q[6], q[3], q[4], q[5]).normalized().toRotationMatrix()
+        self.rotation = _base_rotation(q)
         self.x[:] = 0.0
         self.x[0:3] = q[0:3]
         if v is not None:
@@ -365,8 +370,7 @@ def estimate_errors(log: "SimLog") -> dict:
     for j, k in rows:
         q, v = log.estimate_q[j], log.estimate_v[j]
         q_true, v_true = log.q[k], log.v[k]
-        R = pin.Quaternion(q_true[6], q_true[3], q_true[4], q_true[5]).toRotationMatrix()
-        R_est = pin.Quaternion(q[6], q[3], q[4], q[5]).toRotationMatrix()
+        R, R_est = _base_rotation(q_true), _base_rotation(q)
         t.append(log.t[k])
         dp.append(q[0:3] - q_true[0:3])
         vt.append(R @ v_true[0:3])

@@ -60,7 +60,7 @@ LEGS_MAX_SPEED = 0.75  # m/s
 # the controller's view of the base: the simulator's state, or estimated from what the robot senses
 ESTIMATOR_KEY = Key("estimator", False, "on: the controller reads the base's pose and twist from a Kalman filter on the "
                     "IMU (the thesis's noise and 15 deg spikes, an accelerometer), the encoders and the planned "
-                    "contacts, not from the simulator (docs/plant.md)")
+                    "contacts, not from the simulator (docs/estimator.md)")
 
 
 class StandPhaseGovernor:
