@@ -1,16 +1,21 @@
 #!/usr/bin/env python3
 """Push recovery, fans and legs against legs alone, over directions and gait phases (issue 6's push ratio).
 
-    .venv/bin/python benchmarks/push_ratio.py            # 64 runs of about 4 s, about 2 min on 2 cores
+    .venv/bin/python benchmarks/push_ratio.py --deterministic   # 288 runs of 7-9 s, about 6 min on 2 cores
 
 For each impulse, the share of (direction, push time) cases recovered, with the fans and with the legs
 alone; then the largest impulse recovered in every case and in most cases (at least 3 of 4), and their ratio.
+The cases are 8 directions (every 45 deg) x 4 push times spread over 1.65 s (3.0, 3.55, 4.1, 4.65 s): pushes
+within one step of each other share the gait's state at the push, and a gait change then moved them all together
+(session 16: 0, 17, 31 of 32 for swings of 0.16, 0.18, 0.2 s at 3.0-3.225 s); sessions 4-15 used
+``--directions 0,90,180,-90 --times 3.0,3.15`` (8 cases).
 
 ``--fans-on-demand`` runs the fans' side on the legs' gait with the fans idle until the push (the push's
 ``fans_on_demand`` key). ``--speed 0.5`` pushes a walk at 0.5 m/s instead of stepping in place (recovered: back within
 0.3 m/s of the walk's velocity); ``--fans-sleep-after 1`` lets the woken fans sleep again; ``--deterministic`` keeps
 the machine's load out of the counts (without it an MPC solve past its 10 ms budget falls back, and 32-case counts
-moved by 2-4 with two runs sharing the cores). ``--legs-yaw-rate-gain 3`` runs the legs alone with the yaw-rate law of the fan-failure reactions (session 7), and
+moved by 2-4 with two runs sharing the cores). ``--legs-yaw-rate-gain 3`` runs the legs alone with the yaw-rate law of the fan-failure reactions (session 7),
+``--legs-gait swing_time=0.2`` (repeatable; ``mpc.dt=0.05``: a field of the walker's MPC) changes their gait, and
 ``--directions``, ``--times``, ``--legs-only``, ``--fans-only`` widen or narrow the set: the docs' 64-case comparison is the 1 and 2 N s rows
 of ``--legs-only --directions -135,-90,-45,0,45,90,135,180 --times 3.0,3.075,3.15,3.225``, each gain.
 ``--estimator`` runs the controller on the estimated base state (the push's ``estimator`` key: a noisy IMU, so
@@ -24,17 +29,20 @@ import os
 from concurrent.futures import ProcessPoolExecutor
 
 from harpy_wbc import scenarios
+from harpy_wbc.cli import parse_sets
+from harpy_wbc.locomotion.walker import WalkerConfig
 
-DIRECTIONS = (0.0, 90.0, 180.0, -90.0)
-PUSH_TIMES = (3.0, 3.15)  # s: two phases of the 0.25-0.3 s steps
+DIRECTIONS = (-135.0, -90.0, -45.0, 0.0, 45.0, 90.0, 135.0, 180.0)
+PUSH_TIMES = (3.0, 3.55, 4.1, 4.65)  # s: spread over several steps of 0.24-0.3 s (the module doc)
 IMPULSES = {True: (1.0, 2.0, 3.0, 4.0, 6.0), False: (0.5, 1.0, 2.0, 3.0)}
 
 
-def _use_yaw_rate_gain(gain):
-    """Worker set-up: the legs-only gait with this yaw-rate gain (None: the orientation PD, the baseline)."""
+def _use_legs_gait(changes):
+    """Worker set-up: the legs-only gait (``LEGS_ONLY_GAIT``, also the fans-on-demand one) with these WalkerConfig
+    fields changed (a dict of floats; ``yaw_rate_gain`` None: the orientation PD, the baseline)."""
     from harpy_wbc.scenarios import locomotion
 
-    locomotion.LEGS_ONLY_GAIT["yaw_rate_gain"] = gain
+    locomotion.LEGS_ONLY_GAIT.update(changes)
 
 
 def _run(job):
@@ -50,6 +58,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--legs-yaw-rate-gain", type=float, default=None, help="the legs alone steer the yaw by this rate gain (1/s)")
+    parser.add_argument("--legs-gait", action="append", default=[], metavar="FIELD=VALUE",
+                        help="change a field of the legs-only gait (a WalkerConfig field, e.g. swing_time=0.2, or mpc.FIELD "
+                        "of its MPC), repeatable")
     parser.add_argument("--directions", default=",".join(f"{d:g}" for d in DIRECTIONS), help="comma-separated (deg)")
     parser.add_argument("--times", default=",".join(f"{t:g}" for t in PUSH_TIMES), help="comma-separated push times (s)")
     parser.add_argument("--legs-only", action="store_true", help="only the legs-alone runs")
@@ -74,7 +85,16 @@ def main() -> None:
     seeds = [int(x) for x in args.seeds.split(",")]
     jobs = [(f, i, d, t, args.fans_on_demand, args.speed, args.after, args.fans_sleep_after, args.estimator, seed)
             for f in sides for i in impulses[f] for d in directions for t in times for seed in seeds]
-    with ProcessPoolExecutor(args.workers, initializer=_use_yaw_rate_gain, initargs=(args.legs_yaw_rate_gain,)) as pool:
+    gait = {"yaw_rate_gain": args.legs_yaw_rate_gain}
+    for key, value in parse_sets(args.legs_gait).items():  # mpc.FIELD: a field of the walker's MpcConfig
+        if key.startswith("mpc."):
+            gait.setdefault("mpc", {})[key[4:]] = int(value) if value.isdigit() else float(value)
+        else:
+            gait[key] = float(value)
+    unknown = set(gait) - set(WalkerConfig.__dataclass_fields__)
+    if unknown:
+        parser.error(f"--legs-gait: not a WalkerConfig field: {', '.join(sorted(unknown))}")
+    with ProcessPoolExecutor(args.workers, initializer=_use_legs_gait, initargs=(gait,)) as pool:
         results = list(pool.map(_run, jobs))
     cases = len(directions) * len(times) * len(seeds)
     every, most = {}, {}

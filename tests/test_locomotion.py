@@ -7,7 +7,8 @@ import pytest
 
 from harpy_wbc import scenarios
 from harpy_wbc.errors import ParameterError
-from harpy_wbc.locomotion.walker import WalkerConfig
+from harpy_wbc.locomotion.walker import Walker, WalkerConfig
+from harpy_wbc.model.robot import load_harpy
 from harpy_wbc.mpc.lip_mpc import LipMpc, MpcConfig
 from harpy_wbc.reduced.lip import ThrusterLip
 from harpy_wbc.scenarios import locomotion
@@ -33,6 +34,16 @@ def test_walker_config_rejects_bad_values():
         WalkerConfig(speed_rate=0.0)
     with pytest.raises(ParameterError, match="roll_release_time"):
         WalkerConfig(roll_release_time=-0.1)
+    with pytest.raises(ParameterError, match="dtt"):  # the MPC's own fields only, not one the walk sets
+        WalkerConfig(mpc={"dtt": 0.05})
+    with pytest.raises(ParameterError, match="step_time"):
+        WalkerConfig(mpc={"step_time": 0.3})
+
+
+def test_the_walkers_mpc_takes_its_mpc_fields():
+    walker = Walker(load_harpy(), WalkerConfig(mpc={"dt": 0.05, "horizon": 30}))
+    assert (walker.mpc_config.dt, walker.mpc_config.horizon) == (0.05, 30)
+    assert walker.mpc_config.step_time == pytest.approx(0.3)  # still the gait's swing and double support
 
 
 def test_fans_behind_the_com_shift_the_pivot_back():
@@ -262,7 +273,7 @@ def test_the_legs_alone_recover_a_sideways_push():
 
 def test_walking_on_the_legs_alone_takes_the_legs_only_gait():
     """``walk --set thrusters=off`` used the fans' 0.25 s swings and fell within 5 s stepping in place; with the walk's
-    default ``swing_time`` (0: the gait's own) it now steps on the legs-only gait's 0.22 s swings and stays up (MuJoCo's
+    default ``swing_time`` (0: the gait's own) it now steps on the legs-only gait's 0.21 s swings and stays up (MuJoCo's
     state), and a swing time below the range is refused by name."""
     m = scenarios.run("walk", {"thrusters": False, "speed": 0.0}, duration=8.0).metrics
     _check_common(m)
@@ -427,8 +438,6 @@ def test_walker_rejects_a_fans_sleep_without_fans_on_demand():
 def test_the_disturbance_observer_does_not_learn_an_impulse():
     """A 1 N s push is a 0.25 m/s velocity step in one tick: a lasting-force observer would read 125 m/s^2 for a
     tick; the walker's estimate must not move, while a small steady residual is still learnt."""
-    from harpy_wbc.locomotion.walker import Walker
-    from harpy_wbc.model.robot import load_harpy
     from harpy_wbc.wbc.state import RobotState
 
     robot = load_harpy()

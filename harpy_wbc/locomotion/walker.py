@@ -245,6 +245,7 @@ class WalkerConfig:
     push_margin: float | None = None  # rad: with plan_friction, the fans push forward on steep ground (module doc)
     push_rate: float = 0.6  # rad/s: how fast the push angle follows the ground (0.2: 30 deg climbs 3.3 m in 14 s, 0.6: 3.9 m)
     friction_lookahead: float = 0.3  # m: the MPC's friction bound takes the ground's slope this far ahead of the CoM
+    mpc: dict | None = None  # other MpcConfig fields of the walker's MPC, e.g. {"dt": 0.05, "horizon": 30} (None: defaults)
 
     def __post_init__(self):
         for name in ("swing_time", "double_support_time", "ramp_time", "mpc_period"):
@@ -272,6 +273,11 @@ class WalkerConfig:
             raise ParameterError(f"first_stance must be left or right, got {self.first_stance!r}")
         if self.yaw_rate_gain is not None and not (math.isfinite(self.yaw_rate_gain) and self.yaw_rate_gain > 0):
             raise ParameterError(f"yaw_rate_gain must be > 0 1/s (or None), got {self.yaw_rate_gain!r}")
+        if self.mpc is not None:
+            fixed = {"form", "step_time", "control_dt", "w_thrust", "max_collective_fraction", "w_lane"}  # set from above
+            unknown = set(self.mpc) - (set(MpcConfig.__dataclass_fields__) - fixed)
+            if unknown:
+                raise ParameterError(f"walker mpc takes MpcConfig fields other than {sorted(fixed)}, got {sorted(unknown)}")
         if self.plan_friction is not None and not self.plan_friction > 0:
             raise ParameterError(f"plan_friction must be > 0, got {self.plan_friction!r}")
         if self.push_margin is not None and not (self.plan_friction is not None and 0.0 <= self.push_margin < 0.5):
@@ -301,7 +307,7 @@ class Walker:
         self._set_heading(c.heading)
         self.mpc_config = MpcConfig(form="nonlinear", step_time=c.swing_time + c.double_support_time, control_dt=c.mpc_period,
                                     w_thrust=c.w_thrust, max_collective_fraction=c.max_collective_fraction,
-                                    w_lane=c.w_lane)
+                                    w_lane=c.w_lane, **(c.mpc or {}))
         self.lip: ThrusterLip | None = None
         self.mpc: LipMpc | None = None
         self.phase = "stand"

@@ -1,8 +1,9 @@
 r"""CasADi MPC on the thruster-augmented 3D LIP: footholds of the coming steps and the fans' thrust.
 
-**Horizon.** ``N`` samples of ``dt`` (default 30 x 0.05 s = 1.5 s, about 3.75 steps of 0.4 s). The gait
+**Horizon.** ``N`` samples of ``dt`` (default 15 x 0.1 s = 1.5 s, about 3.75 steps of 0.4 s). The gait
 schedule fixes the timing: the current stance foot ``p_0`` (measured) carries the samples until its
-step ends after ``t_remaining``, then foothold ``P_1``, ``P_2``, ... each for ``step_time``.
+step ends after ``t_remaining``, then foothold ``P_1``, ``P_2``, ... each for ``step_time``; a sample is carried by
+the foothold under its middle, so a pivot change is rounded to a sample boundary (by at most ``dt / 2``).
 
 **Decision variables** ``z = [P_1 .. P_n (2 each), f_{L,k}, f_{R,k} for k < N]``: footholds and thrust
 per fan, piecewise constant per sample.

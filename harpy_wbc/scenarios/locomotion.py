@@ -34,7 +34,10 @@ START_TIME = 0.5  # s: the robot stands (and shifts its weight) before its first
 # default 0.25 s swings the legs alone fall within 6 s in place; with these they step in place for 10 s)
 # the legs alone: quick steps (w T = 1.1 for the bare pendulum, where 0.3 + 0.1 s gave 1.8: each step's error grew
 # 6-fold), the walks' width, the 80 ms foothold freeze (see docs/scenarios/push.md for the sweep)
-LEGS_ONLY_GAIT = {"swing_time": 0.22, "double_support_time": 0.03, "step_width": 0.10, "double_support_gain": 5.0,
+# stepping in place they swing for 0.21 s (session 16: the walking gait's 0.22 s, tuned before the plant's base velocity
+# was fixed, recovered 1 N s in 16 of 32 pushes spread over 3.0-4.65 s and 2 N s in 7; 0.21 s: 32 and 21, 0.20 s: 32
+# and 14; 0.18 and 0.25 s fell unpushed; docs/scenarios/push.md)
+LEGS_ONLY_GAIT = {"swing_time": 0.21, "double_support_time": 0.03, "step_width": 0.10, "double_support_gain": 5.0,
                   "freeze_time": 0.08, "approach_height": 0.0}
 # after a fan failure the survivor winds down and no fan is left to turn the body: its yaw is steered by a rate, not
 # held by the orientation PD (Walker's module doc). Measured on 252 failure cases: 222 survive instead of 200. On the
@@ -50,6 +53,7 @@ AFTER_FAN_FAILURE = {"yaw_rate_gain": YAW_RATE_GAIN}
 # place the legs alone keep 0.03 s: pushed they recover more with it (0.5 N s in 8 of 8 cases, against 5 of 8), and
 # unpushed their feet slide 4 mm instead of 17 (benchmarks/liftoff_load.py, docs/scenarios/thruster-failure.md)
 LEGS_WALKING_DOUBLE_SUPPORT = 0.05  # s
+LEGS_WALKING_SWING = 0.22  # s: walking, the legs alone swing 0.22 s (measured with it: the figures below)
 # ... and from rest the legs alone speed up at 0.5 m/s^2: with the whole command at once the first steps fell (1.3-2
 # s into the walk at 0.3-0.7 m/s with 0.05 s double supports; 0.25 m/s^2 walks too, measured, docs/scenarios/walk.md)
 LEGS_SPEED_RATE = 0.5  # m/s^2
@@ -215,7 +219,7 @@ WALK = Scenario(
         Key("heading_deg", 0.0, "direction of the walk and of the torso (deg, 0 = +x); the robot starts facing it",
             -180.0, 180.0),
         Key("swing_time", 0.0, "duration of a swing (s), 0.2 .. 0.6; 0: the gait's own, 0.25 s and a 0.05 s double "
-            "support with the fans, 0.22 s and 0.05 s on the legs alone (0.03 s in place)", 0.0, 0.6),
+            "support with the fans, 0.22 s and 0.05 s on the legs alone (0.21 s and 0.03 s in place)", 0.0, 0.6),
         Key("thrust_share", 0.3, "the MPC's fans may carry at most this fraction of the weight (at least "
             "0.2 + (speed - 0.7 m/s) / 3, at most 0.4 so: see thrust_share_used in the metrics)", 0.0, 0.9),
         Key("thrusters", True, "off: legs and capture point alone (measured to walk 0.1-0.75 m/s; 0.8 m/s falls)"),
@@ -236,11 +240,11 @@ WALK = Scenario(
 # ------------------------------------------------------------------------------------------------- push
 def legs_gait(speed: float, fans_on_demand: bool, sleep_after: float = 0.0) -> dict:
     """The walker fields of the legs-first gait at ``speed`` (m/s): the legs-only gait (fans asleep until an impulse
-    with ``fans_on_demand``, asleep again after ``sleep_after`` s of calm when > 0), and when walking its longer double
-    supports and gentle start."""
+    with ``fans_on_demand``, asleep again after ``sleep_after`` s of calm when > 0), and when walking its longer swings
+    and double supports and gentle start."""
     gait = {**LEGS_ONLY_GAIT, "fans_on_demand": fans_on_demand, "fans_sleep_after": sleep_after if sleep_after > 0 else None}
-    if speed != 0.0:  # see LEGS_WALKING_DOUBLE_SUPPORT and LEGS_SPEED_RATE
-        gait.update(double_support_time=LEGS_WALKING_DOUBLE_SUPPORT, speed_rate=LEGS_SPEED_RATE)
+    if speed != 0.0:  # see LEGS_WALKING_DOUBLE_SUPPORT, LEGS_WALKING_SWING and LEGS_SPEED_RATE
+        gait.update(swing_time=LEGS_WALKING_SWING, double_support_time=LEGS_WALKING_DOUBLE_SUPPORT, speed_rate=LEGS_SPEED_RATE)
     return gait
 
 
@@ -380,7 +384,8 @@ def build_failure(params: dict, seed: int) -> ScenarioSetup:
                   "fan_ramp_down": params["other_fan_ramp_s"]}
     else:
         # ... and lets its heading follow half of the torso's yaw at each touchdown (Walker._follow_yaw)
-        after = {**LEGS_ONLY_GAIT, "double_support_time": LEGS_WALKING_DOUBLE_SUPPORT, **AFTER_FAN_FAILURE,
+        after = {**LEGS_ONLY_GAIT, "swing_time": LEGS_WALKING_SWING, "double_support_time": LEGS_WALKING_DOUBLE_SUPPORT,
+                 **AFTER_FAN_FAILURE,
                  "speed": 0.5 * params["speed"], "heading_follow": 0.5}
         walker = {"speed": params["speed"], "on_fan_failure": after, "fan_ramp_down": params["other_fan_ramp_s"]}
     return walking_setup(params, seed, walker=walker, fail=(side, params["fail_time"]), extra=extra)
