@@ -121,8 +121,12 @@ def main() -> None:
     if len(sides) < 2:
         return
     for name, table in (("in every case", every), ("in at least 3 of 4 cases", most)):
-        ratio = table[True] / table[False] if table[False] > 0 else float("inf")
-        print(f"largest impulse recovered {name}: fans {table[True]} N s, legs alone {table[False]} N s, ratio {ratio:.1f}")
+        if table[False] > 0:
+            legs, ratio = f"{table[False]} N s", f"{table[True] / table[False]:.1f}"
+        else:  # not even the smallest impulse: the ratio is a lower bound
+            smallest = min(impulses[False])
+            legs, ratio = f"under {smallest} N s", f"over {table[True] / smallest:.1f}"
+        print(f"largest impulse recovered {name}: fans {table[True]} N s, legs alone {legs}, ratio {ratio}")
 
 
 if __name__ == "__main__":
