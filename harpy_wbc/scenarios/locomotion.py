@@ -219,7 +219,7 @@ WALK = Scenario(
         Key("heading_deg", 0.0, "direction of the walk and of the torso (deg, 0 = +x); the robot starts facing it",
             -180.0, 180.0),
         Key("swing_time", 0.0, "duration of a swing (s), 0.2 .. 0.6; 0: the gait's own, 0.25 s and a 0.05 s double "
-            "support with the fans, 0.22 s and 0.05 s on the legs alone (0.21 s and 0.03 s in place)", 0.0, 0.6),
+            "support with the fans walking, 0.22 s and 0.05 s on the legs alone; in place 0.21 s and 0.03 s, fans or not", 0.0, 0.6),
         Key("thrust_share", 0.3, "the MPC's fans may carry at most this fraction of the weight (at least "
             "0.2 + (speed - 0.7 m/s) / 3, at most 0.4 so: see thrust_share_used in the metrics)", 0.0, 0.9),
         Key("thrusters", True, "off: legs and capture point alone (measured to walk 0.1-0.75 m/s; 0.8 m/s falls)"),
@@ -250,8 +250,12 @@ def legs_gait(speed: float, fans_on_demand: bool, sleep_after: float = 0.0) -> d
 
 def _legs_first(name: str, params: dict) -> dict:
     """The walker fields of scenario ``name`` (walk, push) from its keys ``thrusters``, ``fans_on_demand``,
-    ``fans_sleep_after_s`` and ``speed``: :func:`legs_gait` for the legs alone or the fans on demand, none with the fans
-    lifting; a combination that cannot run is refused by name."""
+    ``fans_sleep_after_s`` and ``speed``: :func:`legs_gait` for the legs alone, the fans on demand, and any gait stepping
+    in place; none with the fans lifting while walking; a combination that cannot run is refused by name.
+
+    Stepping in place the fans lift on the legs' gait as well (session 16): over 32 pushes spread over 3.0-4.65 s they
+    recovered 3 and 4 N s in 30 and 27 cases, against 25 and 14 on the fans' walking gait (0.25 s swings, 0.05 s
+    double supports), and the push ratio then compares runs that differ only by the fans."""
     if params["fans_sleep_after_s"] > 0 and not params["fans_on_demand"]:
         raise ParameterError(f"{name} fans_sleep_after_s needs fans_on_demand=on (the fans it puts back to sleep)")
     if params["fans_on_demand"] and not params["thrusters"]:
@@ -259,7 +263,8 @@ def _legs_first(name: str, params: dict) -> dict:
     if params["fans_on_demand"] and abs(params["speed"]) > LEGS_MAX_SPEED:
         raise ParameterError(f"{name} fans_on_demand walks on the legs, measured to {LEGS_MAX_SPEED} m/s; speed "
                              f"{params['speed']!r} m/s needs the fans lifting (fans_on_demand=off)")
-    if params["fans_on_demand"] or not params["thrusters"]:  # the legs first (Walker's module doc)
+    # the legs first (Walker's module doc); stepping in place the fans lift on the legs' quick gait too (docstring)
+    if params["fans_on_demand"] or not params["thrusters"] or params["speed"] == 0.0:
         return legs_gait(params["speed"], params["fans_on_demand"], params["fans_sleep_after_s"])
     return {}
 
