@@ -255,7 +255,8 @@ def _legs_first(name: str, params: dict) -> dict:
 
     Stepping in place the fans lift on the legs' gait as well (session 16): over 32 pushes spread over 3.0-4.65 s they
     recovered 3 and 4 N s in 30 and 27 cases, against 25 and 14 on the fans' walking gait (0.25 s swings, 0.05 s
-    double supports), and the push ratio then compares runs that differ only by the fans."""
+    double supports), and the push ratio then compares runs that differ only by the fans. The price: in the recovered
+    3-4 N s pushes the feet slide more (median 18-20 mm against 9-12; docs/scenarios/push.md)."""
     if params["fans_sleep_after_s"] > 0 and not params["fans_on_demand"]:
         raise ParameterError(f"{name} fans_sleep_after_s needs fans_on_demand=on (the fans it puts back to sleep)")
     if params["fans_on_demand"] and not params["thrusters"]:
