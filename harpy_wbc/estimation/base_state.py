@@ -315,10 +315,9 @@ class BaseStateEstimator:
                 self._all_rejected_since = None
         else:
             self._all_rejected_since = None
-        if active:
-            self._last_down = self._time
         # correct with them: per foot the rows of c_i - p, v and c_i,z (self._H)
         if active:
+            self._last_down = self._time
             H = self._H[tuple(active)]
             y = np.empty(7 * len(active))
             variance = np.empty(7 * len(active))

@@ -244,8 +244,14 @@ def legs_gait(speed: float, fans_on_demand: bool, sleep_after: float = 0.0) -> d
     and double supports and gentle start."""
     gait = {**LEGS_ONLY_GAIT, "fans_on_demand": fans_on_demand, "fans_sleep_after": sleep_after if sleep_after > 0 else None}
     if speed != 0.0:  # see LEGS_WALKING_DOUBLE_SUPPORT, LEGS_WALKING_SWING and LEGS_SPEED_RATE
-        gait.update(swing_time=LEGS_WALKING_SWING, double_support_time=LEGS_WALKING_DOUBLE_SUPPORT, speed_rate=LEGS_SPEED_RATE)
+        gait.update(_legs_walking(), speed_rate=LEGS_SPEED_RATE)
     return gait
+
+
+def _legs_walking() -> dict:
+    """The legs alone's walking timing, which replaces the in-place gait's (walking, and on the legs after a fan
+    failure): ``LEGS_WALKING_SWING`` and ``LEGS_WALKING_DOUBLE_SUPPORT``."""
+    return {"swing_time": LEGS_WALKING_SWING, "double_support_time": LEGS_WALKING_DOUBLE_SUPPORT}
 
 
 def _legs_first(name: str, params: dict) -> dict:
@@ -390,9 +396,8 @@ def build_failure(params: dict, seed: int) -> ScenarioSetup:
                   "fan_ramp_down": params["other_fan_ramp_s"]}
     else:
         # ... and lets its heading follow half of the torso's yaw at each touchdown (Walker._follow_yaw)
-        after = {**LEGS_ONLY_GAIT, "swing_time": LEGS_WALKING_SWING, "double_support_time": LEGS_WALKING_DOUBLE_SUPPORT,
-                 **AFTER_FAN_FAILURE,
-                 "speed": 0.5 * params["speed"], "heading_follow": 0.5}
+        after = {**LEGS_ONLY_GAIT, **_legs_walking(), **AFTER_FAN_FAILURE, "speed": 0.5 * params["speed"],
+                 "heading_follow": 0.5}
         walker = {"speed": params["speed"], "on_fan_failure": after, "fan_ramp_down": params["other_fan_ramp_s"]}
     return walking_setup(params, seed, walker=walker, fail=(side, params["fail_time"]), extra=extra)
 
