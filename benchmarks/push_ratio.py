@@ -15,7 +15,9 @@ within one step of each other share the gait's state at the push, and a gait cha
 0.3 m/s of the walk's velocity); ``--fans-sleep-after 1`` lets the woken fans sleep again; ``--deterministic`` keeps
 the machine's load out of the counts (without it an MPC solve past its 10 ms budget falls back, and 32-case counts
 moved by 2-4 with two runs sharing the cores). ``--legs-yaw-rate-gain 3`` runs the legs alone with the yaw-rate law of the fan-failure reactions (session 7),
-``--legs-gait swing_time=0.2`` (repeatable; ``mpc.dt=0.05``: a field of the walker's MPC) changes their gait, and
+``--legs-gait swing_time=0.2`` (repeatable; ``mpc.dt=0.05``: a field of the walker's MPC) changes their gait (in
+place since session 16 also the fans' gait: both sides step on ``LEGS_ONLY_GAIT``; walking, only the fields the
+walking timing does not set), and
 ``--directions``, ``--times``, ``--legs-only``, ``--fans-only`` widen or narrow the set: the docs' 64-case comparison is the 1 and 2 N s rows
 of ``--legs-only --directions -135,-90,-45,0,45,90,135,180 --times 3.0,3.075,3.15,3.225``, each gain.
 ``--estimator`` runs the controller on the estimated base state (the push's ``estimator`` key: a noisy IMU, so
@@ -38,8 +40,9 @@ IMPULSES = {True: (1.0, 2.0, 3.0, 4.0, 6.0), False: (0.5, 1.0, 2.0, 3.0)}
 
 
 def _use_legs_gait(changes):
-    """Worker set-up: the legs-only gait (``LEGS_ONLY_GAIT``, also the fans-on-demand one) with these WalkerConfig
-    fields changed (a dict of floats; ``yaw_rate_gain`` None: the orientation PD, the baseline)."""
+    """Worker set-up: the legs-only gait (``LEGS_ONLY_GAIT``: the legs alone's, the fans on demand's, and stepping in
+    place the fans' too) with these WalkerConfig fields changed (``yaw_rate_gain`` None: the orientation PD, the
+    baseline)."""
     from harpy_wbc.scenarios import locomotion
 
     locomotion.LEGS_ONLY_GAIT.update(changes)
@@ -59,8 +62,8 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--legs-yaw-rate-gain", type=float, default=None, help="the legs alone steer the yaw by this rate gain (1/s)")
     parser.add_argument("--legs-gait", action="append", default=[], metavar="FIELD=VALUE",
-                        help="change a field of the legs-only gait (a WalkerConfig field, e.g. swing_time=0.2, or mpc.FIELD "
-                        "of its MPC), repeatable")
+                        help="change a field of the legs-only gait, which both sides step on in place (a WalkerConfig "
+                        "field, e.g. swing_time=0.2, or mpc.FIELD of its MPC), repeatable")
     parser.add_argument("--directions", default=",".join(f"{d:g}" for d in DIRECTIONS), help="comma-separated (deg)")
     parser.add_argument("--times", default=",".join(f"{t:g}" for t in PUSH_TIMES), help="comma-separated push times (s)")
     parser.add_argument("--legs-only", action="store_true", help="only the legs-alone runs")
