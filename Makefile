@@ -3,29 +3,34 @@
 #               thesis's drop-walk: metrics, replay, plots in out/walk and out/drop-walk)
 #   make test   runs the tests
 #   make docs   builds the documentation site (strict) into site/
+# The install compiles the C++ whole-body tick (CMakeLists.txt, through scikit-build-core; about 2 min, needs a
+# C++17 compiler); it is compiled again when its source changes.
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 
-.PHONY: demo test docs urdf clean native
+.PHONY: demo test docs urdf clean lint
 
-$(BIN)/.installed: pyproject.toml
-	$(PYTHON) -m venv $(VENV)
+$(BIN)/.installed: pyproject.toml CMakeLists.txt cmake/daqp.cmake harpy_wbc/native/wbc_tick.cpp
+	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e ".[test,docs]"
+	# the build backend's own requirements in the venv, then an editable build against them (no isolated build
+	# environment: its paths stay the same between builds, so a re-install recompiles only what changed)
+	$(BIN)/python -m pip install --quiet "scikit-build-core==0.11.6" "pybind11==3.1.0" "pin==3.8.0" "cmeel-eigen==3.4.1"
+	$(BIN)/python -m pip install --quiet --no-build-isolation -e ".[test,docs]"
 	touch $@
 
-# the C++ whole-body tick (harpy_wbc/native): compiled once per source version, about 1.5 min; a no-op when built
-native: $(BIN)/.installed
-	$(BIN)/python -m harpy_wbc.native || echo "warning: the C++ tick was not built; the Python path runs (about 3x slower)"
-
-demo: native
+demo: $(BIN)/.installed
 	$(BIN)/harpy-wbc info
 	$(BIN)/harpy-wbc run walk --set speed=0.5 --duration 10 --json out/walk/metrics.json --html out/walk/replay.html --plots out/walk
 	$(BIN)/harpy-wbc run drop-walk --json out/drop-walk/metrics.json --html out/drop-walk/replay.html --plots out/drop-walk
 
-test: native
+test: $(BIN)/.installed
+	$(BIN)/lint-imports
 	$(BIN)/python -m pytest
+
+lint: $(BIN)/.installed
+	$(BIN)/lint-imports
 
 docs: $(BIN)/.installed
 	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict
@@ -34,4 +39,4 @@ urdf: $(BIN)/.installed
 	$(BIN)/python scripts/generate_urdf.py
 
 clean:
-	rm -rf $(VENV) build *.egg-info harpy_wbc/native/_build
+	rm -rf $(VENV) build *.egg-info

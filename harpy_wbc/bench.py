@@ -25,6 +25,7 @@ import time
 
 import numpy as np
 
+from harpy_wbc.model.plain_layout import plain_layout
 from harpy_wbc.model.robot import load_harpy
 
 
@@ -51,7 +52,8 @@ def record_states(ticks: int) -> list:
 
 def _wbc_controller(robot, thrusters: bool, native: bool | None = None):
     from harpy_wbc.governor.erg import ComGovernor
-    from harpy_wbc.wbc.controller import StandingReference, WbcController
+    from harpy_wbc.stack import WbcController
+    from harpy_wbc.wbc.controller import StandingReference
     from harpy_wbc.wbc.problem import WbcConfig
     from harpy_wbc.wbc.state import RobotState
 
@@ -123,34 +125,6 @@ def time_placo(states) -> dict:
         solver.solve(False)
         times.append(time.perf_counter() - t0)
     return {"tick": _stats(times)}
-
-
-def plain_layout(robot, model):
-    """Converter of our (q, v) to the layout of a model that keeps the tarsus joints independent
-    (the URDF parsed without ``<mimic>``, as placo and TSID do): ``tarsus = -knee``."""
-    nq, nv = model.nq, model.nv
-    pairs_q, pairs_v, mimic = [], [], []
-    for name in robot.q_index:
-        jid = model.getJointId(name)
-        pairs_q.append((robot.q_index[name], model.joints[jid].idx_q))
-        pairs_v.append((robot.v_index[name], model.joints[jid].idx_v))
-    for side in ("left", "right"):
-        t = model.joints[model.getJointId(f"{side}_tarsus_joint")]
-        mimic.append((robot.q_index[f"{side}_knee"], robot.v_index[f"{side}_knee"], t.idx_q, t.idx_v))
-    src_q = np.array([a for a, _ in pairs_q])
-    dst_q = np.array([b for _, b in pairs_q])
-    src_v = np.array([a for a, _ in pairs_v])
-    dst_v = np.array([b for _, b in pairs_v])
-
-    def convert(q, v):
-        pq, pv = np.zeros(nq), np.zeros(nv)
-        pq[:7], pv[:6] = q[:7], v[:6]
-        pq[dst_q], pv[dst_v] = q[src_q], v[src_v]
-        for kq, kv, tq, tv in mimic:
-            pq[tq], pv[tv] = -q[kq], -v[kv]
-        return pq, pv
-
-    return convert
 
 
 def time_mpc(ticks: int) -> dict:

@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from harpy_wbc.errors import HarpyError
+from harpy_wbc.model.plain_layout import plain_layout
 
 ROOT = Path(__file__).resolve().parents[1]
 VENV = ROOT / ".venv-tsid"
@@ -68,8 +69,6 @@ def time_tsid(states, robot, say=print) -> dict:
 
     if not tsid_available():
         build_tsid_env(say)
-    from harpy_wbc.bench import plain_layout
-
     plain = pin.buildModelFromUrdf(str(robot.urdf_path), pin.JointModelFreeFlyer())  # no mimic: TSID's layout
     convert = plain_layout(robot, plain)
     qs, vs = zip(*(convert(m.q, m.v) for m in states))

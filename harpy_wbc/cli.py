@@ -36,8 +36,8 @@ def _cmd_info(args) -> int:
     from harpy_wbc import native
 
     figures = robot_figures(load_harpy(args.urdf))
-    figures["wbc_tick_backend"] = ("C++ (harpy_wbc.native, built)" if native.available()
-                                   else "Python (the C++ tick is not built: python -m harpy_wbc.native)")
+    figures["wbc_tick_backend"] = ("C++ (harpy_wbc.native)" if native.available()
+                                   else "Python (the C++ tick is not installed or HARPY_WBC_NATIVE=0)")
     if args.json:
         _write_json(figures, args.json)
         if args.json == "-":

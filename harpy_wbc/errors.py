@@ -37,3 +37,14 @@ class UnreachableError(HarpyError, ValueError):
     def __init__(self, message: str, distance: float):
         super().__init__(message)
         self.distance = float(distance)
+
+
+class UnknownNameError(ParameterError, KeyError):
+    """A task, weight or constraint name the whole-body QP does not have (the message lists the ones it has)."""
+
+    def __str__(self) -> str:  # KeyError would quote the message
+        return str(self.args[0]) if self.args else ""
+
+
+class DriveModeError(ParameterError):
+    """A controller's commands are for the other drive mode than the plant's (torque on position drives, say)."""

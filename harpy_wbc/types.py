@@ -52,9 +52,12 @@ class Command:
         joint_torque: joint torques (N m), used in ``torque`` drive mode.
         thrust: wanted thrust per fan (N), one-way, at most the fan's maximum.
         gimbal: thrust-vector tilt about each thruster's y axis (rad), within the gimbal range.
+        mode: the drive mode the command is for, ``"position"`` or ``"torque"`` (None: either; the plant reads the
+            field of its own mode). A plant refuses a command for the other mode.
     """
 
     joint_position: np.ndarray = field(default_factory=lambda: np.zeros(6))
     joint_torque: np.ndarray = field(default_factory=lambda: np.zeros(6))
     thrust: np.ndarray = field(default_factory=lambda: np.zeros(2))
     gimbal: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    mode: str | None = None

@@ -10,7 +10,8 @@ import pytest
 
 from harpy_wbc import scenarios
 from harpy_wbc.errors import ParameterError
-from harpy_wbc.estimation.base_state import BaseStateEstimator, EstimatorConfig, estimate_errors
+from harpy_wbc.estimation.base_state import BaseStateEstimator, EstimatorConfig
+from harpy_wbc.metrics.estimate import estimate_errors
 from harpy_wbc.model.robot import load_harpy
 from harpy_wbc.sim.imu import ImuNoise, ImuSensor
 

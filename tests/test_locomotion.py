@@ -13,7 +13,7 @@ from harpy_wbc.mpc.lip_mpc import LipMpc, MpcConfig
 from harpy_wbc.reduced.lip import ThrusterLip
 from harpy_wbc.scenarios import locomotion
 from harpy_wbc.scenarios.runner import run_setup
-from harpy_wbc.sim.terrain import Terrain
+from harpy_wbc.world.terrain import Terrain
 from harpy_wbc.wbc.controller import FanMonitor
 
 
@@ -696,7 +696,7 @@ def test_a_robot_touching_a_box_is_seen_from_the_contacts():
     """The jump's ``cleared`` comes from MuJoCo's contacts: a box under the left foot is touched, a box
     a metre away is not."""
     from harpy_wbc.sim.plant import HarpyPlant, PlantConfig
-    from harpy_wbc.sim.terrain import Box
+    from harpy_wbc.world.terrain import Box
 
     for x, touching in ((0.0, True), (1.0, False)):
         plant = HarpyPlant(PlantConfig(terrain=Terrain(boxes=[Box(center=(x, 0.15, 0.0), size=(0.1, 0.1, 0.02),

@@ -1,5 +1,7 @@
 """The C++ tick (harpy_wbc.native) against the Python reference: the same state, the same QP, the same command."""
 
+import os
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -7,7 +9,8 @@ import pytest
 from harpy_wbc import native
 from harpy_wbc.errors import ParameterError
 from harpy_wbc.model.robot import load_harpy
-from harpy_wbc.wbc.controller import StandingReference, WbcController
+from harpy_wbc.stack import WbcController
+from harpy_wbc.wbc.controller import StandingReference
 from harpy_wbc.wbc.problem import References, WbcBuilder, WbcConfig
 from harpy_wbc.wbc.state import RobotState
 
@@ -16,8 +19,10 @@ RNG = np.random.default_rng(11)
 
 @pytest.fixture(scope="module")
 def built():
-    """The compiled module (built here if the set-up did not build it: about a minute)."""
-    return native.load(build_if_missing=True)
+    """The compiled module: installed by ``pip install`` (a missing one fails here, unless HARPY_WBC_NATIVE=0)."""
+    if os.environ.get("HARPY_WBC_NATIVE", "1") == "0":
+        pytest.skip("the C++ tick is switched off (HARPY_WBC_NATIVE=0)")
+    return native.load(required=True)
 
 
 def _random(robot, spring=(0.004, 0.0)):

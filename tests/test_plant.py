@@ -9,7 +9,7 @@ import pytest
 from harpy_wbc import ParameterError
 from harpy_wbc.sim.imu import ImuNoise
 from harpy_wbc.sim.plant import HarpyPlant, PlantConfig
-from harpy_wbc.sim.terrain import Box, Terrain
+from harpy_wbc.world.terrain import Box, Terrain
 from harpy_wbc.sim.thrusters import ThrusterBank
 from harpy_wbc.types import Command
 

@@ -12,7 +12,8 @@ from harpy_wbc.governor.erg import ComGovernor
 from harpy_wbc.sim.imu import ImuNoise
 from harpy_wbc.sim.plant import HarpyPlant, PlantConfig
 from harpy_wbc.types import Measurement
-from harpy_wbc.wbc.controller import StandingReference, WbcController
+from harpy_wbc.stack import WbcController
+from harpy_wbc.wbc.controller import StandingReference
 from harpy_wbc.wbc.problem import References, WbcBuilder, WbcConfig
 from harpy_wbc.wbc.solve import WbcSolver, constraint_violation
 from harpy_wbc.wbc.state import RobotState
@@ -179,7 +180,7 @@ def test_a_contact_weight_within_rounding_of_zero_is_a_foot_out(robot, native):
     at 0 (an active foot held to 2e-11 N made DAQP find the QP infeasible: 10 ticks in 10 000 stepping in place)."""
     from harpy_wbc import native as native_tick
 
-    if native and native_tick.load(build_if_missing=True) is None:
+    if native and native_tick.load() is None:
         pytest.skip("the C++ tick is disabled (HARPY_WBC_NATIVE=0)")
     state = RobotState(robot, native=native).update(robot.q_neutral, np.zeros(robot.model.nv))
     builder = WbcBuilder(robot, native=native)
@@ -304,7 +305,7 @@ def test_the_thrust_share_cap_never_cuts_below_what_the_lag_leaves(robot, native
 
     from harpy_wbc import native as native_tick
 
-    if native and native_tick.load(build_if_missing=True) is None:
+    if native and native_tick.load() is None:
         pytest.skip("the C++ tick is disabled (HARPY_WBC_NATIVE=0)")
     state = RobotState(robot, native=native).update(robot.q_neutral, np.zeros(robot.model.nv))
     builder = WbcBuilder(robot, WbcConfig(max_thrust_fraction=0.3), native=native)

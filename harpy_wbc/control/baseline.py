@@ -35,10 +35,12 @@ from harpy_wbc.errors import HarpyError, ParameterError
 from harpy_wbc.estimation.imu_filter import ImuFilter
 from harpy_wbc.gait.schedule import GaitSchedule, walk
 from harpy_wbc.gait.swing import SwingTrajectory
-from harpy_wbc.kinematics.leg import SIDES, leg_ik, side_sign
+from harpy_wbc.kinematics.leg import leg_ik
+from harpy_wbc.world.constants import SIDES, side_sign
 from harpy_wbc.kinematics.saturation import JointSaturation
 from harpy_wbc.model.robot import HarpyModel
-from harpy_wbc.reduced.capture_point import GRAVITY, ThesisCapturePointLaw, lip_omega
+from harpy_wbc.reduced.capture_point import ThesisCapturePointLaw, lip_omega
+from harpy_wbc.world.constants import GRAVITY
 from harpy_wbc.types import Command, Measurement
 
 CAPTURE_SOURCES = ("imu", "velocity")
@@ -111,6 +113,8 @@ class ThesisBaselineController:
         config: the controller's settings.
         dt: control period (s); the thesis ran 500 Hz.
     """
+
+    drive_mode = "position"
 
     def __init__(self, robot: HarpyModel, config: BaselineConfig | None = None, dt: float = 0.002):
         self.robot = robot
@@ -213,4 +217,4 @@ class ThesisBaselineController:
         u = cfg.roll_kp * roll + cfg.roll_ki * self._roll_integral + cfg.roll_kd * roll_rate
         thrust = np.clip([cfg.collective_n + max(-u, 0.0), cfg.collective_n + max(u, 0.0)], 0.0, self.max_thrust)
         self.log = {"pitch": pitch, "roll": roll, "capture_x": capture[0], "capture_y": capture[1], "thrust_cmd": thrust}
-        return Command(joint_position=joints, thrust=thrust)
+        return Command(joint_position=joints, thrust=thrust, mode="position")

@@ -12,7 +12,7 @@ import math
 from dataclasses import dataclass, field
 
 from harpy_wbc.errors import ParameterError
-from harpy_wbc.kinematics.leg import SIDES
+from harpy_wbc.world.constants import SIDES
 
 
 @dataclass(frozen=True)

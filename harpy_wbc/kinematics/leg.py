@@ -38,18 +38,7 @@ import numpy as np
 
 from harpy_wbc.errors import ParameterError, UnreachableError
 from harpy_wbc.model.parameters import HarpyParameters, load_parameters
-
-SIDES = ("left", "right")
-
-
-def side_sign(side: str) -> float:
-    """+1 for the left leg, -1 for the right leg (base y axis points left)."""
-    if side == "left":
-        return 1.0
-    if side == "right":
-        return -1.0
-    raise ParameterError(f"side must be 'left' or 'right', got {side!r}")
-
+from harpy_wbc.world.constants import side_sign
 
 @dataclass(frozen=True)
 class LegGeometry:

@@ -15,7 +15,8 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from harpy_wbc.errors import ParameterError
-from harpy_wbc.kinematics.leg import LegGeometry, side_sign
+from harpy_wbc.kinematics.leg import LegGeometry
+from harpy_wbc.world.constants import side_sign
 from harpy_wbc.model.parameters import HarpyParameters, load_parameters
 from harpy_wbc.model.urdf_builder import hip_frontal_limits
 

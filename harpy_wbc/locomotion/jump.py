@@ -34,12 +34,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from harpy_wbc.gait.bezier import BezierCurve
-from harpy_wbc.kinematics.leg import SIDES
+from harpy_wbc.world.constants import SIDES
 from harpy_wbc.locomotion.walker import Walker, WalkerConfig
 from harpy_wbc.wbc.problem import References
 from harpy_wbc.wbc.state import RobotState
+from harpy_wbc.world.constants import GRAVITY
 
-GRAVITY = 9.81
 DESCENT_SPEED = 0.25  # m/s
 FLIGHT_KP, FLIGHT_KD = 2.0, 3.5  # 1/s^2, 1/s: the flight's horizontal CoM correction, through the body's pitch
 MAX_PITCH = math.radians(25.0)

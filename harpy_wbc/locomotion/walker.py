@@ -121,15 +121,16 @@ import numpy as np
 
 from harpy_wbc.errors import ParameterError, is_nonnegative_number
 from harpy_wbc.gait.swing import SwingTrajectory
-from harpy_wbc.kinematics.leg import SIDES
+from harpy_wbc.world.constants import SIDES
 from harpy_wbc.model.robot import HarpyModel
 from harpy_wbc.mpc.lip_mpc import LipMpc, MpcConfig, MpcPlan
 from harpy_wbc.reduced.lip import ThrusterLip
 from harpy_wbc.wbc.problem import References
 from harpy_wbc.wbc.state import RobotState
+from harpy_wbc.world.constants import GRAVITY
 
 if TYPE_CHECKING:
-    from harpy_wbc.sim.terrain import Terrain
+    from harpy_wbc.world.terrain import Terrain
 
 _OTHER = {"left": "right", "right": "left"}
 HALT_CAPTURE_GAIN = 3.0  # 1/s: standing on a line of feet, the sagittal capture point's decay rate
@@ -219,7 +220,7 @@ class WalkerConfig:
     w_lane: float = 10.0  # the MPC's pull of the CoM back to its lane (the initial lateral position)
     weight_shift: float = 0.06  # m, the CoM moves this far toward the first stance foot before the walk
     shift_time: float = 0.4  # s, over the last shift_time of the stand
-    gravity: float = 9.81  # m/s^2, what the planner assumes (the lunar scenario lowers it)
+    gravity: float = GRAVITY  # m/s^2, what the planner assumes (the lunar scenario lowers it)
     relief_thrust: float = 0.0  # N, a collective the fans carry on top of the plan (the lunar scenario's)
     first_stance: str = "left"
     on_fan_failure: dict | None = None  # WalkerConfig fields to switch to when a fan fails (a legs-first gait)
@@ -285,18 +286,18 @@ class WalkerConfig:
 
 
 class Walker:
-    """Reference source for :class:`~harpy_wbc.wbc.controller.WbcController` (``(t, state) -> References``).
+    """Reference source for :class:`~harpy_wbc.stack.WbcController` (``(t, state) -> References``).
 
     Args:
         robot: the model.
         config: the walk.
-        terrain: the ground the controller knows (:class:`~harpy_wbc.sim.terrain.Terrain`; flat when None).
+        terrain: the ground the controller knows (:class:`~harpy_wbc.world.terrain.Terrain`; flat when None).
         posture: the posture task's configuration (the standing one by default).
     """
 
     def __init__(self, robot: HarpyModel, config: WalkerConfig | None = None, terrain: "Terrain | None" = None,
                  posture: np.ndarray | None = None):
-        from harpy_wbc.sim.terrain import Terrain
+        from harpy_wbc.world.terrain import Terrain
 
         self.robot = robot
         self.cfg = c = config or WalkerConfig()
@@ -768,7 +769,7 @@ class Walker:
             self.mpc.fan_max[:] = [0.0 if failed[j] else ramp * max_thrust for j in range(2)]
             if self._failure_thrust is None:
                 self._failure_thrust = float(np.sum(state.thrust))
-            refs.max_thrust_fraction = ramp * self._failure_thrust / (self.robot.mass * 9.81) + 1e-3
+            refs.max_thrust_fraction = ramp * self._failure_thrust / (self.robot.mass * GRAVITY) + 1e-3
         # one fan left, stepping: its gimbal's tilt (the QP's yaw and pitch lever) would push the body along, lunges of
         # 0.7-1.2 m/s measured; its horizontal thrust may only decay (the stand, which needs the gimbal, gets it back)
         refs.hold_gimbals = self._failure_time is not None and c.hold_gimbals_on_failure
@@ -859,7 +860,7 @@ class Walker:
         if self._winding is not None:
             ramp = max(0.0, 1.0 - (t - self._winding[0]) / c.fans_sleep_ramp)
             self.mpc.fan_max[:] = ramp * self.lip.max_thrust
-            refs.max_thrust_fraction = ramp * self._winding[1] / (self.robot.mass * 9.81) + 1e-3 * ramp
+            refs.max_thrust_fraction = ramp * self._winding[1] / (self.robot.mass * GRAVITY) + 1e-3 * ramp
             if ramp == 0.0:  # asleep again
                 self.fan_wakes[-1] = (self.fan_wakes[-1][0], t)
                 self._winding = None

@@ -7,7 +7,7 @@ import math
 import numpy as np
 
 from harpy_wbc.model.robot import THRUSTER_FRAMES, HarpyModel
-from harpy_wbc.reduced.capture_point import GRAVITY
+from harpy_wbc.world.constants import GRAVITY
 
 
 def robot_figures(robot: HarpyModel) -> dict:

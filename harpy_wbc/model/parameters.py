@@ -9,7 +9,6 @@ comes from.
 from __future__ import annotations
 
 import math
-import sys
 from dataclasses import dataclass
 from pathlib import Path
 from types import MappingProxyType
@@ -17,10 +16,7 @@ from typing import Any, Mapping
 
 from harpy_wbc.errors import ParameterError
 
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover - exercised on Python 3.10 only
-    import tomli as tomllib
+import tomllib
 
 ROBOT_DIR = Path(__file__).resolve().parents[2] / "robots" / "harpy_urdf"
 DEFAULT_PARAMETER_FILE = ROBOT_DIR / "harpy_params.toml"

@@ -19,7 +19,8 @@ import numpy as np
 import pinocchio as pin
 
 from harpy_wbc.errors import ModelError
-from harpy_wbc.kinematics.leg import SIDES, LegGeometry, leg_ik, side_sign
+from harpy_wbc.kinematics.leg import LegGeometry, leg_ik
+from harpy_wbc.world.constants import SIDES, side_sign
 from harpy_wbc.model.parameters import DEFAULT_URDF, HarpyParameters, load_parameters
 
 LEG_JOINTS = ("hip_frontal", "hip_sagittal", "knee")

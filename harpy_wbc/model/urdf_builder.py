@@ -15,7 +15,7 @@ from __future__ import annotations
 import math
 from typing import Iterable
 
-from harpy_wbc.kinematics.leg import SIDES, side_sign
+from harpy_wbc.world.constants import SIDES, side_sign
 from harpy_wbc.model.parameters import HarpyParameters, load_parameters
 
 

@@ -182,9 +182,12 @@ struct Builder {
   Vec bu, bl, lam, lam_prev;
   std::vector<int> sense;
   bool warm_start = true, have_lam = false;
-  int n_eq = 8;
+  // the dynamics' equality rows (floating base and springs) come first, then one torque row per actuated joint
+  const int n_eq, n_act;
 
-  explicit Builder(const Config &config) : c(config) {}
+  explicit Builder(const Config &config)
+      : c(config), n_eq(static_cast<int>(config.dyn_order.size() - config.act_v.size())),
+        n_act(static_cast<int>(config.act_v.size())) {}
 
   static double *ptr(py::array_t<double> &a) { return a.mutable_data(); }
 
@@ -244,7 +247,7 @@ struct Builder {
     for (int i = 0; i < m_rows; ++i) violation = std::max(violation, std::max(glo[i] - gx[i], gx[i] - gup[i]));
     for (int i = 0; i < n; ++i) violation = std::max(violation, std::max(lb[i] - x[i], x[i] - ub[i]));
     if (!x.allFinite()) violation = NAN;
-    sol.head<6>() = G.middleRows(8, 6) * x + out.head<6>();
+    sol.head(n_act) = G.middleRows(n_eq, n_act) * x + out.head(n_act);
     const double beta = c.beta;
     for (int j = 0; j < 2; ++j) {
       const double tx = x[nv + 6 + 2 * j], tz = x[nv + 7 + 2 * j];

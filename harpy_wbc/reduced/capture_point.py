@@ -24,8 +24,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from harpy_wbc.errors import ParameterError
+from harpy_wbc.world.constants import GRAVITY
 
-GRAVITY = 9.81  # m/s^2
 
 
 def lip_omega(z_c: float, g: float = GRAVITY) -> float:

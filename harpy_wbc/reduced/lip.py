@@ -34,8 +34,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from harpy_wbc.errors import ParameterError
+from harpy_wbc.world.constants import GRAVITY
 
-GRAVITY = 9.81
 
 
 @dataclass(frozen=True)

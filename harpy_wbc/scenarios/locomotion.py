@@ -17,18 +17,19 @@ from typing import Callable
 import numpy as np
 
 from harpy_wbc.errors import ParameterError
-from harpy_wbc.estimation.base_state import BaseStateEstimator, estimation_errors
+from harpy_wbc.estimation.base_state import BaseStateEstimator
+from harpy_wbc.metrics.estimate import estimation_errors
 from harpy_wbc.governor.erg import ComGovernor
 from harpy_wbc.locomotion.walker import Walker, WalkerConfig, push_angle, push_collective_fraction
+from harpy_wbc.locomotion.walking_controller import StandPhaseGovernor, WalkingController
 from harpy_wbc.model.robot import load_harpy
 from harpy_wbc.scenarios.base import Key, Scenario, ScenarioSetup
 from harpy_wbc.sim.imu import ImuNoise
 from harpy_wbc.sim.plant import HarpyPlant, PlantConfig
-from harpy_wbc.sim.terrain import Terrain
-from harpy_wbc.wbc.controller import WbcController
+from harpy_wbc.world.terrain import Terrain
 from harpy_wbc.wbc.problem import WbcConfig, inscribed_friction
+from harpy_wbc.world.constants import GRAVITY
 
-GRAVITY = 9.81
 START_TIME = 0.5  # s: the robot stands (and shifts its weight) before its first step
 # without fans the lateral sway must be caught by the feet alone: narrower, slower steps (measured: with the
 # default 0.25 s swings the legs alone fall within 6 s in place; with these they step in place for 10 s)
@@ -65,39 +66,6 @@ LEGS_MAX_SPEED = 0.75  # m/s
 ESTIMATOR_KEY = Key("estimator", False, "on: the controller reads the base's pose and twist from a Kalman filter on the "
                     "IMU (the thesis's noise and 15 deg spikes, an accelerometer), the encoders and the planned "
                     "contacts, not from the simulator (docs/estimator.md)")
-
-
-class StandPhaseGovernor:
-    """The ERG on the CoM reference while the walker stands (the weight shift is a reference step);
-    once it walks, its CoM reference is the measured state and the MPC's plan, passed through."""
-
-    def __init__(self, governor: ComGovernor, walker: Walker):
-        self.governor, self.walker = governor, walker
-
-    def __call__(self, t, state, refs):
-        if self.walker.phase == "stand":
-            return self.governor(t, state, refs)
-        return refs
-
-
-class WalkingController(WbcController):
-    """The whole-body controller driven by a walker; its log carries the walker's phase and plan."""
-
-    def __init__(self, robot, walker: Walker, config: WbcConfig, governor=None, estimator=None):
-        super().__init__(robot, walker, config, governor=governor, estimator=estimator)
-        self.walker = walker
-
-    @property
-    def mpc_failures(self) -> int:
-        return self.walker.mpc.failures if self.walker.mpc is not None else 0
-
-    def __call__(self, m):
-        command = super().__call__(m)
-        plan = self.walker.plan
-        if plan is not None and len(plan.footholds):  # logged, like the capture point, relative to the CoM
-            foothold = self.walker._to_world(plan.footholds[0]) - self.state.com[:2]
-            self.log["capture_x"], self.log["capture_y"] = float(foothold[0]), float(foothold[1])
-        return command
 
 
 def walking_setup(params: dict, seed: int, *, terrain: Terrain | None = None, walker: dict | None = None,
@@ -478,7 +446,7 @@ BOX_FRONT_X = 1.2  # m
 
 def build_jump(params: dict, seed: int) -> ScenarioSetup:
     from harpy_wbc.locomotion.jump import JumpConfig, JumpWalker
-    from harpy_wbc.sim.terrain import Box
+    from harpy_wbc.world.terrain import Box
 
     h, d = params["obstacle_height_m"], params["obstacle_depth_m"]
     box = Box(center=(BOX_FRONT_X + d / 2, 0.0, h / 2), size=(d, 1.0, h), name="obstacle")

@@ -15,7 +15,9 @@ import numpy as np
 from harpy_wbc.metrics import compute_metrics, fallen
 from harpy_wbc.model.robot import ACTUATED_JOINTS
 from harpy_wbc.scenarios.base import ScenarioSetup
-from harpy_wbc.scenarios.log import SimLog
+from harpy_wbc.errors import ParameterError
+from harpy_wbc.log import SimLog
+from harpy_wbc.sim.plant import check_drive_mode
 from harpy_wbc.types import Command
 
 STOP_AFTER_FALL_S = 0.5
@@ -61,7 +63,8 @@ def _sanitize(command: Command, previous: Command) -> Command:
 
     return Command(joint_position=clean(command.joint_position, previous.joint_position),
                    joint_torque=clean(command.joint_torque, np.zeros(6)),
-                   thrust=clean(command.thrust, np.zeros(2)), gimbal=clean(command.gimbal, np.zeros(2)))
+                   thrust=clean(command.thrust, np.zeros(2)), gimbal=clean(command.gimbal, np.zeros(2)),
+                   mode=command.mode)
 
 
 def run_setup(setup: ScenarioSetup, scenario: str, params: dict, duration: float, seed: int,
@@ -70,6 +73,11 @@ def run_setup(setup: ScenarioSetup, scenario: str, params: dict, duration: float
     ``observer(measurement, plant)`` after every tick (a live viewer, say)."""
     plant, controller = setup.plant, setup.controller
     dt = plant.config.control_dt
+    check_drive_mode(getattr(controller, "drive_mode", None), plant.config.drive_mode)
+    qp_dt = getattr(getattr(controller, "config", None), "dt", None)
+    if getattr(controller, "drive_mode", None) == "torque" and qp_dt is not None and abs(qp_dt - dt) > 1e-12:
+        raise ParameterError(f"the controller's QP period is {qp_dt} s but the plant's control period is {dt} s: "
+                             "build the controller with WbcConfig(dt=plant.config.control_dt)")
     steps = int(round(duration / dt))
     log = SimLog()
     measurement = plant.measure()

@@ -15,7 +15,8 @@ from harpy_wbc.model.robot import load_harpy
 from harpy_wbc.scenarios.base import Key, Scenario, ScenarioSetup, apply_push, push_keys
 from harpy_wbc.sim.imu import ImuNoise
 from harpy_wbc.sim.plant import HarpyPlant, PlantConfig
-from harpy_wbc.wbc.controller import StandingReference, WbcController
+from harpy_wbc.stack import WbcController
+from harpy_wbc.wbc.controller import StandingReference
 from harpy_wbc.wbc.problem import WbcConfig
 from harpy_wbc.wbc.solve import SOLVERS
 from harpy_wbc.wbc.state import RobotState

@@ -14,7 +14,8 @@ import numpy as np
 
 from harpy_wbc.control.baseline import BaselineConfig, ThesisBaselineController
 from harpy_wbc.gait.schedule import GaitSchedule
-from harpy_wbc.kinematics.leg import SIDES, leg_ik
+from harpy_wbc.kinematics.leg import leg_ik
+from harpy_wbc.world.constants import SIDES
 from harpy_wbc.model.robot import load_harpy
 from harpy_wbc.scenarios.base import Key, Scenario, ScenarioSetup, apply_push, push_keys
 from harpy_wbc.sim.imu import ImuNoise

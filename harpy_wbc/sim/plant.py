@@ -29,15 +29,22 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from harpy_wbc.errors import ParameterError
+from harpy_wbc.errors import DriveModeError, ParameterError
 from harpy_wbc.model.robot import ACTUATED_JOINTS, SPRING_JOINTS, HarpyModel, load_harpy
 from harpy_wbc.sim.imu import ImuNoise, ImuSensor
-from harpy_wbc.sim.terrain import Terrain
+from harpy_wbc.world.terrain import Terrain
 from harpy_wbc.sim.thrusters import ThrusterBank
 from harpy_wbc.types import DRIVE_MODES, Command, Measurement
 
 _ROBOT_CONTYPE, _ROBOT_CONAFFINITY = 2, 1
 _TERRAIN_CONTYPE, _TERRAIN_CONAFFINITY = 1, 2
+
+
+def check_drive_mode(wanted: str | None, drive_mode: str) -> None:
+    """Refuse a controller's commands for the other drive mode (``wanted`` None: a command for either)."""
+    if wanted is not None and wanted != drive_mode:
+        raise DriveModeError(f"a {wanted}-mode controller on a plant with {drive_mode} drives: its commands would be "
+                             f"ignored; build the plant with PlantConfig(drive_mode={wanted!r})")
 
 
 @dataclass
@@ -260,6 +267,7 @@ class HarpyPlant:
         return self.data.qpos[self._mj_q[:6]].copy()
 
     def _apply_command(self, command: Command) -> None:
+        check_drive_mode(command.mode, self.config.drive_mode)
         ctrl = command.joint_position if self.config.drive_mode == "position" else command.joint_torque
         ctrl = np.asarray(ctrl, dtype=float)
         if not np.all(np.isfinite(ctrl)):

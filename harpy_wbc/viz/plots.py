@@ -22,7 +22,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from harpy_wbc.estimation.base_state import estimate_errors  # noqa: E402
+from harpy_wbc.metrics.estimate import estimate_errors  # noqa: E402
 from harpy_wbc.model.robot import LEG_JOINTS  # noqa: E402
 
 COLORS = {"left": "tab:blue", "right": "tab:red"}

@@ -1,17 +1,15 @@
-"""The whole-body controller: Measurement -> whole-body QP -> joint torques and thrust commands.
+"""The whole-body QP stage: the robot's state and this tick's references -> joint torques and thrust commands.
 
-Each tick: update the Pinocchio state from the measured ``(q, v)`` (or, with an ``estimator``, from the base state
-it estimates from the IMU, the encoders and the feet the last tick planned on the ground), take the references (from a
-reference source such as :class:`StandingReference`, optionally through the ERG governor), build the
-QP, solve it. A failed solve never raises and never sends NaN: it is counted in ``qp_failures``, the solver's
+:class:`WholeBodyQp` builds the QP of one tick and solves it. A failed solve never raises and never sends NaN: it
+is counted in ``qp_failures``, the solver's
 diagnosis (the constraint set that could not be met) is kept in ``last_diagnosis``, and the QP is
 solved again with the joint-range acceleration bounds relaxed (torque, thrust and friction limits
 still hold). If that fails too, the controller repeats its last good torques, clipped to the limits,
 and holds the fans at no more than the thrust they make now (zero torque if it never had a good solve).
 
 A :class:`FanMonitor` compares each fan's measured thrust with what its lag model predicts from the last
-command; a fan found failed is left out of the allocation from then on (and reported to the reference
-source through ``state.fan_failed``).
+command; a fan found failed is left out of the allocation from then on. The stack that runs these stages in
+order (estimator, planner, governor, this QP) is :class:`harpy_wbc.stack.WbcController`.
 """
 
 from __future__ import annotations
@@ -19,13 +17,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from time import perf_counter
-from typing import Callable
 
 import numpy as np
 
-from harpy_wbc.estimation.base_state import BaseStateEstimator
 from harpy_wbc.model.robot import HarpyModel
-from harpy_wbc.types import Command, Measurement
+from harpy_wbc.types import Command
 from harpy_wbc.wbc.problem import References, WbcBuilder, WbcConfig
 from harpy_wbc.wbc.solve import WbcSolver, relaxed
 from harpy_wbc.wbc.state import RobotState
@@ -82,33 +78,22 @@ class StandingReference:
         return References(com=self.com.copy(), base_rotation=self._rotation, posture=self.posture)
 
 
-class WbcController:
-    """Torque-control whole-body controller.
+class WholeBodyQp:
+    """The torque-control whole-body QP of one tick (its commands need a plant with ``drive_mode="torque"``).
 
     Args:
         robot: the model.
-        reference: callable ``(t, state) -> References`` (contacts, CoM, torso, swing feet, posture).
-        config: the QP's weights, gains and margins.
+        config: the QP's weights, gains and margins (``config.dt`` the plant's control period, s).
         solver: QP backend: ``"daqp"`` (default, by measurement), ``"proxsuite"``, or a qpsolvers name.
-        governor: optional ERG that filters the references (``governor(t, state, refs) -> refs``).
-        native: run the tick's state, build and DAQP solve in C++ (:mod:`harpy_wbc.native`): None when
-            built, True required, False the Python path (the same QP, tested equal).
-        estimator: a :class:`~harpy_wbc.estimation.base_state.BaseStateEstimator` (already reset to the start pose);
-            None reads the base's pose and twist from the measurement (the simulator's truth).
+        native: build and solve in C++ (:mod:`harpy_wbc.native`): None when installed, False the Python path.
     """
 
-    def __init__(self, robot: HarpyModel, reference: Callable[[float, RobotState], References],
-                 config: WbcConfig | None = None, solver: str = "daqp",
-                 governor: Callable[[float, RobotState, References], References] | None = None,
-                 native: bool | None = None, estimator: BaseStateEstimator | None = None):
+    drive_mode = "torque"
+
+    def __init__(self, robot: HarpyModel, config: WbcConfig | None = None, solver: str = "daqp",
+                 native: bool | None = None):
         self.robot = robot
-        self.estimator = estimator
-        self.contact_plan = {"left": 1.0, "right": 1.0}  # the last tick's planned contact weights (the estimator's)
-        self.estimate: tuple[float, np.ndarray, np.ndarray] | None = None  # (t, q, v) the last tick used
         self.config = config or WbcConfig()
-        self.reference = reference
-        self.governor = governor
-        self.state = RobotState(robot, native=native)
         self.builder = WbcBuilder(robot, self.config, native=native)
         p = robot.params
         self.solver = WbcSolver(solver, max_thrust=p.thruster.max_thrust, gimbal_range=self.builder.gimbal)
@@ -119,30 +104,12 @@ class WbcController:
         self.last_solution = None
         self._last_command: Command | None = None
         self._gimbal = np.zeros(2)
-        self.fans = FanMonitor(self.builder.beta)
-        self.log: dict = {}
         self.timing: dict = {}
 
-    def __call__(self, m: Measurement) -> Command:
-        t0 = perf_counter()
-        if self.estimator is not None:
-            q, v = self.estimator(m, self.contact_plan)
-            self.estimate = (m.t, q, v)
-        else:
-            q, v = m.q, m.v
-        state = self.state.update(q, v)
-        magnitude = np.asarray(m.thrust, dtype=float)
-        state.thrust = magnitude  # what the fans make now (N), measured
-        failed = self.fans.failed
-        state.fan_failed = failed  # fans out of use (the reference source replans without them)
-        for j in range(2):
-            self.builder.fan_enabled[j] = not failed[j]
-        t1 = perf_counter()
-        refs = self.reference(m.t, state)
-        if self.governor is not None:
-            refs = self.governor(m.t, state, refs)
-        self.contact_plan = dict(refs.contact)
-        (t_l, t_r), (g_l, g_r) = magnitude.tolist(), self._gimbal.tolist()
+    def __call__(self, state: RobotState, refs: References, thrust: np.ndarray) -> Command:
+        """The command for this tick: ``state`` the robot now, ``refs`` what to track, ``thrust`` the fans'
+        measured thrust (N, [left, right])."""
+        (t_l, t_r), (g_l, g_r) = thrust.tolist(), self._gimbal.tolist()
         refs.thrust_prev = np.array([[t_l * math.sin(g_l), t_l * math.cos(g_l)], [t_r * math.sin(g_r), t_r * math.cos(g_r)]])
         refs.gimbal_prev = self._gimbal  # the servos' angles now: this tick's thrust turns at most gimbal_rate dt from them
         t2 = perf_counter()
@@ -163,21 +130,16 @@ class WbcController:
             # (the solution is within its limits already: the clip is the last guard before the actuators)
             command = Command(joint_torque=np.minimum(np.maximum(solution.torque, -self.tau_max), self.tau_max),
                               thrust=np.minimum(np.maximum(solution.thrust_command, 0.0), self.max_thrust),
-                              gimbal=solution.gimbal.copy())
+                              gimbal=solution.gimbal.copy(), mode="torque")
             self._last_command = command
         else:
             # hold: the last good torques, and the fans at the thrust they make now (never spin them up
             # blindly: the lag would keep pushing long after the failure)
             last = self._last_command
-            safe_thrust = np.clip(np.nan_to_num(magnitude), 0.0, self.max_thrust)
+            safe_thrust = np.clip(np.nan_to_num(thrust), 0.0, self.max_thrust)
             command = Command(joint_torque=np.zeros(6) if last is None else np.clip(last.joint_torque, -self.tau_max, self.tau_max),
                               thrust=safe_thrust if last is None else np.minimum(last.thrust, safe_thrust),
-                              gimbal=self._gimbal.copy())
+                              gimbal=self._gimbal.copy(), mode="torque")
         self._gimbal = command.gimbal.copy()
-        self.fans.update(m.t, state.thrust, command.thrust)
-        t5 = perf_counter()
-        self.timing = {"pinocchio": t1 - t0, "references": t2 - t1, "build": t3 - t2, "solve": t4 - t3,
-                       "command": t5 - t4}
-        self.log = {"qp_ok": solution.ok, "planned_forces": solution.forces,
-                    "com_ref": refs.com, "thrust_cmd": command.thrust}
+        self.timing = {"build": t3 - t2, "solve": t4 - t3, "command": perf_counter() - t4}
         return command

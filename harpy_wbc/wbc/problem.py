@@ -46,10 +46,11 @@ import numpy as np
 import pinocchio as pin
 
 from harpy_wbc import native as native_tick
-from harpy_wbc.errors import ParameterError, is_nonnegative_number
-from harpy_wbc.kinematics.leg import SIDES
+from harpy_wbc.errors import ParameterError, UnknownNameError, is_nonnegative_number
+from harpy_wbc.world.constants import SIDES
 from harpy_wbc.model.robot import ACTUATED_JOINTS, SPRING_JOINTS, HarpyModel
 from harpy_wbc.wbc.state import RobotState
+from harpy_wbc.world.constants import GRAVITY
 
 SPRING_STOP_TOLERANCE = 1e-3  # m
 
@@ -85,8 +86,58 @@ class Layout:
         return self.nv + 10 + k
 
     @property
+    def forces(self) -> slice:
+        """Both feet's forces, [f_L, f_R]."""
+        return slice(self.nv, self.nv + 6)
+
+    @property
+    def thrusts(self) -> slice:
+        """Both thrusters' (t_x, t_z), [t_L, t_R]."""
+        return slice(self.nv + 6, self.nv + 10)
+
+    def thrust_x(self, j: int) -> int:
+        """The column of thruster ``j``'s horizontal (gimbal) thrust t_x."""
+        return self.nv + 6 + 2 * j
+
+    @property
     def size(self) -> int:
         return self.nv + 12
+
+
+DEFAULT_WEIGHTS = {
+    "contact": 1e4, "com": 100.0, "torso": 30.0, "swing": 100.0, "posture": 0.3, "angular_momentum": 0.3,
+    "thrust_effort": 5e-2, "thrust_smoothness": 1e-2, "thrust_net_horizontal": 0.0, "thrust_tracking": 1.0,
+    "force_regularization": 1e-4, "acceleration_regularization": 1e-6, "spring_damping": 0.0, "spring_load": 1.0}
+
+
+def _check_weight(name, value) -> float:
+    if not (isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value) and value >= 0):
+        raise ParameterError(f"task weight {name!r} must be a finite number >= 0, got {value!r}")
+    return float(value)
+
+
+class TaskWeights(dict):
+    """The built-in tasks' weights by name: an unknown name is refused (:class:`~harpy_wbc.errors.UnknownNameError`),
+    a weight is checked when it is set, and a change reaches the next build (``version`` counts the changes)."""
+
+    def __init__(self, values=None):
+        super().__init__(DEFAULT_WEIGHTS)
+        self.version = 0
+        for name, value in dict(values or {}).items():
+            self[name] = value
+
+    def __setitem__(self, name, value):
+        if name not in DEFAULT_WEIGHTS:
+            raise UnknownNameError(f"no task weight named {name!r}; the weights are {sorted(DEFAULT_WEIGHTS)}")
+        super().__setitem__(name, _check_weight(name, value))
+        self.version += 1
+
+    def __delitem__(self, name):
+        raise ParameterError(f"task weight {name!r} cannot be removed (set it to 0 to switch its task off)")
+
+    def update(self, *args, **kwargs):
+        for name, value in dict(*args, **kwargs).items():
+            self[name] = value
 
 
 @dataclass
@@ -94,14 +145,13 @@ class WbcConfig:
     """Weights, gains and margins of the whole-body QP (SI units).
 
     Gains are (stiffness 1/s^2, damping 1/s); weights are dimensionless factors on squared residuals
-    (accelerations in m/s^2 or rad/s^2, forces in N).
+    (accelerations in m/s^2 or rad/s^2, forces in N). ``weights`` is a :class:`TaskWeights`: a partial dict
+    takes the defaults for the rest, an unknown name is refused, and a weight changed at run time
+    (``config.weights["com"] = 50``) holds from the next build on.
     """
 
     dt: float = 0.002
-    weights: dict = field(default_factory=lambda: {
-        "contact": 1e4, "com": 100.0, "torso": 30.0, "swing": 100.0, "posture": 0.3, "angular_momentum": 0.3,
-        "thrust_effort": 5e-2, "thrust_smoothness": 1e-2, "thrust_net_horizontal": 0.0, "thrust_tracking": 1.0, "force_regularization": 1e-4,
-        "acceleration_regularization": 1e-6, "spring_damping": 0.0, "spring_load": 1.0})
+    weights: dict = field(default_factory=lambda: dict(DEFAULT_WEIGHTS))
     com_kp: float = 60.0
     com_kd: float = 15.0
     torso_kp: float = 150.0
@@ -136,9 +186,13 @@ class WbcConfig:
             raise ParameterError(f"gimbal_hold_slew must be >= 0 N/s, got {self.gimbal_hold_slew!r}")
         if not 0.0 <= self.torque_margin < 1.0:
             raise ParameterError(f"torque_margin must be in [0, 1), got {self.torque_margin!r}")
-        for name, w in self.weights.items():
-            if not (isinstance(w, (int, float)) and w >= 0 and math.isfinite(w)):
-                raise ParameterError(f"task weight {name!r} must be >= 0, got {w!r}")
+        if not isinstance(self.weights, TaskWeights):
+            self.weights = TaskWeights(self.weights)
+
+    def __setattr__(self, name, value):
+        if name == "weights" and not isinstance(value, TaskWeights):
+            value = TaskWeights(value)  # config.weights = {...}: checked, the defaults for names not given
+        super().__setattr__(name, value)
 
 
 @dataclass
@@ -285,10 +339,10 @@ class WbcBuilder:
         self.chords = [((angles[k] + angles[k + 1]) / 2, (angles[k + 1] - angles[k]) / 2) for k in range(n_seg)]
         self._chord_cos = np.array([math.cos(half) for _, half in self.chords])
         self._chord_min = float(self._chord_cos.min())
-        self._thrust_idx = np.arange(20, 24)
+        self._thrust_idx = np.arange(self.n)[self.layout.thrusts]
         self._force_idx = np.concatenate([np.arange(self.n)[self.layout.force(i)] for i in range(2)])
         # fixed sizes, allocated once: G = [A; C] and its bounds, so a dense solver gets one matrix
-        self.n_eq = 8
+        self.n_eq = len(self.unact_v)  # the floating base's and the springs' rows of the dynamics: equalities
         self.n_in = 6 + 2 * 5 + 2 * (2 + len(self.chords) + 1) + 2 + 1
         L = self.layout
         m_rows = self.n_eq + self.n_in
@@ -308,11 +362,13 @@ class WbcBuilder:
         self._select_actuated = np.zeros((6, nv))
         self._select_actuated[np.arange(6), self.act_v] = 1.0
         self.H_const = None
+        self._weights_seen = None  # (the weights mapping, its version) the constant cost was built with
+        self._user_tasks: dict = {}  # name -> Task (harpy_wbc.wbc.task), in the order added
         self.fan_enabled = [True, True]  # [left, right]; a fan found failed is left out of the allocation
         self._friction_key: list = [None, None]
         # row blocks (indices into G)
         r = self.n_eq
-        self.rows = {"dynamics": slice(0, 8), "torque_limits": slice(r, r + 6)}
+        self.rows = {"dynamics": slice(0, self.n_eq), "torque_limits": slice(r, r + 6)}
         r += 6
         for side in SIDES:
             self.rows[f"friction_{side}"] = slice(r, r + 5)
@@ -334,7 +390,7 @@ class WbcBuilder:
         self.rows["thrust_share"] = slice(r, r + 1)  # sum of t_z <= fraction m g while a foot is down
         self.G[r, L.thrust(0).start + 1] = 1.0
         self.G[r, L.thrust(1).start + 1] = 1.0
-        self.eq_rows = {"dynamics": slice(0, 8)}
+        self.eq_rows = {"dynamics": slice(0, self.n_eq)}
         self.in_rows = {name: slice(sl.start - self.n_eq, sl.stop - self.n_eq) for name, sl in self.rows.items()
                         if name != "dynamics"}
 
@@ -444,7 +500,7 @@ class WbcBuilder:
             G, glo, gup, n_eq, out = self.G, self.glo, self.gup, self.n_eq, self._native_out
             problem = self._native_problem = WbcProblem(
                 H=self._H, g=self._g, A=G[:n_eq], b=glo[:n_eq], C=G[n_eq:], l=glo[n_eq:], u=gup[n_eq:], lb=self.lb,
-                ub=self.ub, eq_rows=self.eq_rows, in_rows=self.in_rows, tasks=tasks, task_rows=(), torque_map=(G[8:14], out[0:6]),
+                ub=self.ub, eq_rows=self.eq_rows, in_rows=self.in_rows, tasks=tasks, task_rows=(), torque_map=(G[n_eq:self.layout.nv], out[0:6]),
                 layout=self.layout, thrust_lag=(self.beta, out[6:8]), G=G, glo=glo, gup=gup, native=self._native_solve)
         problem.tasks = tasks
         problem.task_rows = (self.K[:n_rows], self.k[:n_rows])
@@ -473,8 +529,8 @@ class WbcBuilder:
         """
         cfg, L, nv = self.config, self.layout, self.layout.nv
         w = cfg.weights
-        if self.H_const is None:
-            self._constant_cost()
+        if self.H_const is None or self._weights_seen != (id(w), w.version):
+            self._refresh_weights()
         if refs.spring_load is not None:  # before either build path reads them
             for side, load in refs.spring_load.items():
                 if side not in SIDES or not is_nonnegative_number(load):
@@ -482,31 +538,33 @@ class WbcBuilder:
         f_reg = refs.force_regularization
         if f_reg is not None and not is_nonnegative_number(f_reg):
             raise ParameterError(f"References.force_regularization must be a weight >= 0, got {f_reg!r}")
+        self._g[:] = 0.0  # each path writes only the entries its rows use
         if s.native is not None and self.native is not False:
             problem = self._build_native(s, refs)
             problem.gimbal_bounds = self._gimbal_wedge(refs, problem.thrust_lag[1])
-            return problem
+            return self._add_user_tasks(problem, s, refs)
         G, glo, gup, lb, ub, rows = self.G, self.glo, self.gup, self.lb, self.ub, self.rows
         order = self._dyn_order
         n_eq = self.n_eq
 
         # ---- dynamics rows: M dv - Jc^T f - B t - E lambda = tau_p - h (+ tau on the actuated rows)
-        G[0:14, :nv] = s.M[order]
+        dyn, eq, act = slice(0, nv), slice(0, n_eq), slice(n_eq, nv)  # the dynamics rows: all, equalities, torques
+        G[dyn, :nv] = s.M[order]
         feet = (s.foot["left_foot"], s.foot["right_foot"])
-        G[0:14, 14:17] = -feet[0]["Jc"].T[order]
-        G[0:14, 17:20] = -feet[1]["Jc"].T[order]
+        G[dyn, L.force(0)] = -feet[0]["Jc"].T[order]
+        G[dyn, L.force(1)] = -feet[1]["Jc"].T[order]
         th_l, th_r = s.thruster["left_thruster"], s.thruster["right_thruster"]
-        G[0:14, 20:22] = -(th_l["J"].T @ th_l["R"][:, ::2])[order]
-        G[0:14, 22:24] = -(th_r["J"].T @ th_r["R"][:, ::2])[order]
+        G[dyn, L.thrust(0)] = -(th_l["J"].T @ th_l["R"][:, ::2])[order]
+        G[dyn, L.thrust(1)] = -(th_r["J"].T @ th_r["R"][:, ::2])[order]
         k_s, c_s, f0 = self.spring
         rhs = -s.h
         rhs[self.spring_v] -= f0 + k_s * s.q[self.spring_q] + c_s * s.v[self.spring_v]
         rhs[self.act_v] -= self.damping * s.v[self.act_v]
         rhs = rhs[order]
-        glo[0:8] = gup[0:8] = rhs[0:8]
-        t0 = -rhs[8:14]  # tau = T x + t0 with T = G[8:14]
-        glo[8:14] = -self.tau_max - t0
-        gup[8:14] = self.tau_max - t0
+        glo[eq] = gup[eq] = rhs[eq]
+        t0 = -rhs[act]  # tau = T x + t0 with T = G[act]
+        glo[act] = -self.tau_max - t0
+        gup[act] = self.tau_max - t0
 
         # ---- friction pyramids and normal-force ramps
         lb[:] = -BIG
@@ -582,7 +640,7 @@ class WbcBuilder:
             if mags[j] > 1e-6 and self.fan_enabled[j]:
                 floor += beta * prev[j, 1]
         fraction = cfg.max_thrust_fraction if refs.max_thrust_fraction is None else refs.max_thrust_fraction
-        cap = max(fraction * self.mass * 9.81, floor * 1.0001 + 1e-9)
+        cap = max(fraction * self.mass * GRAVITY, floor * 1.0001 + 1e-9)
         gup[share] = cap if active else BIG
         # a required collective (the lunar scenario's weight relief), no more than the fans can reach this tick
         enabled = self.fan_enabled
@@ -668,7 +726,8 @@ class WbcBuilder:
         H[:nv, :nv] += Kr.T @ Kr
         g = self._g
         g[:nv] = -(Kr.T @ kr)
-        g[20:24] = -w["thrust_smoothness"] * prev.reshape(4)
+        ts = L.thrusts
+        g[ts] = -w["thrust_smoothness"] * prev.reshape(4)
         if refs.thrust_effort is not None:
             H[self._thrust_idx, self._thrust_idx] += refs.thrust_effort - w["thrust_effort"]
         if refs.force_regularization is not None:
@@ -676,27 +735,95 @@ class WbcBuilder:
         if refs.thrust_ref is not None and w.get("thrust_tracking", 0.0) > 0:
             wt = w["thrust_tracking"]
             H[self._thrust_idx, self._thrust_idx] += wt
-            g[20:24] -= wt * np.asarray(refs.thrust_ref, dtype=float).reshape(4)
+            g[ts] -= wt * np.asarray(refs.thrust_ref, dtype=float).reshape(4)
         wh = w.get("thrust_net_horizontal", 0.0)
         if wh > 0 and active:
             # with a foot down, the fans' net horizontal force (t_x,L + t_x,R - planned)^2 is penalised: the gimbals
             # may turn the body (opposite tilts, yaw) but not push it along more than the LIP planner knows
-            H[20, 20] += wh
-            H[22, 22] += wh
-            H[20, 22] += wh
-            H[22, 20] += wh
+            xl, xr = L.thrust_x(0), L.thrust_x(1)
+            H[xl, xl] += wh
+            H[xr, xr] += wh
+            H[xl, xr] += wh
+            H[xr, xl] += wh
             if refs.thrust_ref is not None:  # ... toward the plan's net horizontal force (a planned push)
                 net = float(np.asarray(refs.thrust_ref, dtype=float).reshape(4)[[0, 2]].sum())
-                g[20] -= wh * net
-                g[22] -= wh * net
+                g[xl] -= wh * net
+                g[xr] -= wh * net
         tasks, expected = self._layout(refs, active)
         if r != expected:
             raise RuntimeError(f"the builder wrote {r} task rows, its task map has {expected}")
 
-        return WbcProblem(H=H, g=g, A=G[:n_eq], b=glo[:n_eq], C=G[n_eq:], l=glo[n_eq:], u=gup[n_eq:], lb=lb, ub=ub,
-                          eq_rows=self.eq_rows, in_rows=self.in_rows, tasks=tasks, task_rows=(Kr, kr),
-                          torque_map=(G[8:14], t0), layout=L, thrust_lag=(beta, mags), G=G, glo=glo, gup=gup,
-                          gimbal_bounds=self._gimbal_wedge(refs, mags))
+        problem = WbcProblem(H=H, g=g, A=G[:n_eq], b=glo[:n_eq], C=G[n_eq:], l=glo[n_eq:], u=gup[n_eq:], lb=lb, ub=ub,
+                             eq_rows=self.eq_rows, in_rows=self.in_rows, tasks=tasks, task_rows=(Kr, kr),
+                             torque_map=(G[act], t0), layout=L, thrust_lag=(beta, mags), G=G, glo=glo, gup=gup,
+                             gimbal_bounds=self._gimbal_wedge(refs, mags))
+        return self._add_user_tasks(problem, s, refs)
+
+    # ---- tasks by name --------------------------------------------------------------------------
+    def task_names(self) -> list[str]:
+        """The names :meth:`set_weight` takes: the built-in weights', then the added tasks'."""
+        return [*self.config.weights, *self._user_tasks]
+
+    def add_task(self, task) -> None:
+        """Add a :class:`~harpy_wbc.wbc.task.Task` (its rows join the cost from the next build)."""
+        from harpy_wbc.wbc.task import Task
+
+        if not isinstance(task, Task):
+            raise ParameterError(f"a task needs a name, a weight and rows(state, refs, layout); got {task!r}")
+        if not isinstance(task.name, str) or not task.name:
+            raise ParameterError(f"a task's name must be a non-empty string, got {task.name!r}")
+        if task.name in self.config.weights or task.name in self._user_tasks:
+            raise ParameterError(f"the QP already has a task named {task.name!r}")
+        _check_weight(task.name, task.weight)
+        self._user_tasks[task.name] = task
+
+    def remove_task(self, name: str):
+        """Remove an added task by name (and return it); built-in tasks are switched off by a zero weight."""
+        if name not in self._user_tasks:
+            raise UnknownNameError(f"no added task named {name!r}; the added tasks are {sorted(self._user_tasks)}"
+                                   + (" (a built-in task is switched off with set_weight(name, 0))"
+                                      if name in self.config.weights else ""))
+        return self._user_tasks.pop(name)
+
+    def set_weight(self, name: str, weight: float) -> None:
+        """Re-weight a task by name, built-in or added (from the next build on)."""
+        if name in self._user_tasks:
+            self._user_tasks[name].weight = _check_weight(name, weight)
+        elif name in self.config.weights:
+            self.config.weights[name] = weight
+        else:
+            raise UnknownNameError(f"no task named {name!r}; the tasks are {self.task_names()}")
+
+    def _add_user_tasks(self, problem: WbcProblem, s: RobotState, refs: References) -> WbcProblem:
+        """Add each added task's ``weight |A x - b|^2`` to the cost of this tick's problem."""
+        if not self._user_tasks:
+            return problem
+        nv, n = self.layout.nv, self.n
+        problem.tasks = dict(problem.tasks)
+        for name, task in self._user_tasks.items():
+            weight = _check_weight(name, task.weight)
+            if weight == 0.0:
+                continue
+            A, b = task.rows(s, refs, self.layout)
+            A, b = np.atleast_2d(np.asarray(A, dtype=float)), np.atleast_1d(np.asarray(b, dtype=float))
+            if A.ndim != 2 or A.shape[1] not in (nv, n) or b.shape != (A.shape[0],):
+                raise ParameterError(f"task {name!r}: rows must be A (k x {nv} or k x {n}) and b (k), got A {A.shape}"
+                                     f" and b {b.shape}")
+            if not (np.isfinite(A).all() and np.isfinite(b).all()):
+                raise ParameterError(f"task {name!r} returned non-finite rows")
+            cols = slice(0, A.shape[1])
+            problem.H[cols, cols] += weight * (A.T @ A)
+            problem.g[cols] -= weight * (A.T @ b)
+            problem.tasks[name] = (None, weight)
+        return problem
+
+    def _refresh_weights(self) -> None:
+        """Rebuild what the weights decide: the constant cost, the task maps, the C++ builder's copy."""
+        self._constant_cost()
+        self._task_layouts.clear()
+        self._native_builder = None  # set up again at the next build, with the new weights and buffers
+        w = self.config.weights
+        self._weights_seen = (id(w), w.version)
 
     def _gimbal_wedge(self, refs: References, mags: np.ndarray) -> np.ndarray:
         """Write each fan's gimbal rows for this tick and return the angles its servo reaches (2 x [low, high], rad).

@@ -191,7 +191,7 @@ class WbcSolver:
 
     def unpack(self, p: WbcProblem, x: np.ndarray, status: str = "solved", solve_us: float = 0.0) -> WbcSolution:
         T, t0 = p.torque_map
-        thrust = x[20:24].reshape(2, 2)
+        thrust = x[p.layout.thrusts].reshape(2, 2)
         beta, prev = p.thrust_lag
         magnitude = np.sqrt((thrust * thrust).sum(axis=1))
         command = (magnitude - beta * prev) / (1.0 - beta) if beta < 1.0 else magnitude

@@ -52,7 +52,7 @@ def _native_prototype(robot: HarpyModel):
         return cached
     module = native_tick.load()
     if module is None:
-        result = (None, "the C++ tick is not built (python -m harpy_wbc.native)")
+        result = (None, "the C++ tick is not installed (pip install -e . compiles it) or HARPY_WBC_NATIVE=0")
     else:
         proto = module.State(str(robot.urdf_path), robot.model.armature.copy(), list(FOOT_FRAMES), list(THRUSTER_FRAMES),
                              BASE_FRAME, robot.params.geometry.foot_radius)

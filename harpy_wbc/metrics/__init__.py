@@ -28,11 +28,11 @@ import math
 import numpy as np
 
 from harpy_wbc.energy import thrust_energy
+from harpy_wbc.world.constants import GRAVITY
 
 CONTACT_FORCE_N = 2.0
 FALL_HEIGHT_FRACTION = 0.4
 FALL_ANGLE = math.radians(60.0)
-GRAVITY = 9.81
 
 
 def fallen(base_position, rpy, other_contact: bool, nominal_height: float, ground_height) -> bool:

@@ -1,0 +1,139 @@
+"""The public stack's contracts: tasks and weights by name, a task added in Python, drive modes, the examples."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from harpy_wbc.errors import DriveModeError, ParameterError, UnknownNameError
+from harpy_wbc.model.robot import ACTUATED_JOINTS, load_harpy
+from harpy_wbc.scenarios.base import ScenarioSetup
+from harpy_wbc.scenarios.runner import run_setup
+from harpy_wbc.sim import HarpyPlant, ImuNoise, PlantConfig
+from harpy_wbc.types import Command
+from harpy_wbc.stack import WbcController
+from harpy_wbc.wbc import References, RobotState, StandingReference, WbcBuilder, WbcConfig
+from harpy_wbc.wbc.solve import WbcSolver
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def robot():
+    return load_harpy()
+
+
+def _standing_problem(robot, builder):
+    state = RobotState(robot, native=builder.native).update(robot.q_neutral, np.zeros(robot.model.nv))
+    return state, builder.build(state, References(com=state.com.copy(), posture=robot.q_neutral.copy()))
+
+
+def test_an_unknown_weight_or_task_name_is_refused_by_name(robot):
+    with pytest.raises(UnknownNameError, match="'cmo'"):
+        WbcConfig(weights={"cmo": 1.0})
+    config = WbcConfig(weights={"com": 50.0})  # a partial dict: the defaults for the rest
+    assert config.weights["com"] == 50.0 and config.weights["contact"] > 0
+    with pytest.raises(UnknownNameError, match="'torsoo'"):
+        config.weights["torsoo"] = 1.0
+    with pytest.raises(ParameterError, match="'com'"):
+        config.weights["com"] = float("nan")
+    builder = WbcBuilder(robot, config)
+    with pytest.raises(UnknownNameError, match="'foot_yaw'"):
+        builder.set_weight("foot_yaw", 1.0)
+    with pytest.raises(UnknownNameError, match="'foot_yaw'"):
+        builder.remove_task("foot_yaw")
+
+
+@pytest.mark.parametrize("native", [False, None])
+def test_a_weight_changed_at_run_time_reaches_the_next_build(robot, native):
+    builder = WbcBuilder(robot, WbcConfig(), native=native)
+    _, first = _standing_problem(robot, builder)
+    H_before = first.H.copy()
+    builder.set_weight("com", 0.0)
+    builder.config.weights["posture"] = 30.0
+    _, changed = _standing_problem(robot, builder)
+    _, fresh = _standing_problem(robot, WbcBuilder(robot, WbcConfig(weights={"com": 0.0, "posture": 30.0}), native=native))
+    assert not np.allclose(changed.H, H_before)
+    np.testing.assert_allclose(changed.H, fresh.H, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(changed.g, fresh.g, rtol=1e-12, atol=1e-12)
+    assert changed.tasks["com"][1] == 0.0 and changed.tasks["posture"][1] == 30.0
+
+
+class _KneeAcceleration:
+    """Ask one joint for a given acceleration (rad/s^2): one row over the joint accelerations."""
+
+    def __init__(self, robot, joint, target, weight):
+        self.name, self.weight, self.target = "knee_acceleration", weight, target
+        self.column = robot.v_index[joint]
+
+    def rows(self, state, refs, layout):
+        A = np.zeros((1, layout.nv))
+        A[0, self.column] = 1.0
+        return A, np.array([self.target])
+
+
+@pytest.mark.parametrize("native", [False, None])
+def test_a_python_task_moves_the_solution_to_its_target(robot, native):
+    builder = WbcBuilder(robot, WbcConfig(), native=native)
+    solver = WbcSolver("daqp", max_thrust=robot.params.thruster.max_thrust, gimbal_range=builder.gimbal)
+    knee = robot.v_index["left_knee"]
+    _, problem = _standing_problem(robot, builder)
+    free = solver.solve(problem)
+    task = _KneeAcceleration(robot, "left_knee", target=free.x[knee] + 20.0, weight=1e5)
+    builder.add_task(task)
+    _, problem = _standing_problem(robot, builder)
+    held = solver.solve(problem)
+    assert free.ok and held.ok and "knee_acceleration" in problem.tasks
+    # the KKT point of the weighted cost: the heavy row is met to within what the other tasks pull back
+    assert abs(held.x[knee] - task.target) < 0.05 * 20.0
+    builder.set_weight("knee_acceleration", 0.0)
+    _, problem = _standing_problem(robot, builder)
+    np.testing.assert_allclose(solver.solve(problem).x[knee], free.x[knee], atol=1e-6)
+    assert builder.remove_task("knee_acceleration") is task
+    with pytest.raises(ParameterError, match="already has a task named 'com'"):
+        builder.add_task(type("T", (), {"name": "com", "weight": 1.0, "rows": lambda *a: None})())
+
+
+def test_a_task_with_rows_of_the_wrong_shape_is_refused_by_name(robot):
+    builder = WbcBuilder(robot, WbcConfig(), native=False)
+    bad = type("Bad", (), {"name": "bad", "weight": 1.0, "rows": lambda self, s, r, layout: (np.zeros((2, 3)), np.zeros(2))})()
+    builder.add_task(bad)
+    with pytest.raises(ParameterError, match="task 'bad'"):
+        _standing_problem(robot, builder)
+
+
+def test_a_position_plant_refuses_a_torque_controller_before_it_runs(robot):
+    plant = HarpyPlant(PlantConfig(drive_mode="position", imu_noise=ImuNoise.perfect()), robot)
+    m = plant.reset()
+    com = RobotState(robot).update(m.q, m.v).com.copy()
+    controller = WbcController(robot, StandingReference(com=com, posture=robot.q_neutral.copy()), WbcConfig())
+    setup = ScenarioSetup(plant, controller, lambda log, metrics: True, float(robot.q_neutral[2]))
+    with pytest.raises(DriveModeError, match="drive_mode='torque'"):
+        run_setup(setup, "t", {}, duration=0.1, seed=0)
+    with pytest.raises(DriveModeError):
+        plant.step(Command(joint_torque=np.zeros(len(ACTUATED_JOINTS)), mode="torque"))
+    torque_plant = HarpyPlant(PlantConfig(drive_mode="torque", control_dt=0.004), robot)
+    torque_plant.reset()
+    with pytest.raises(ParameterError, match="0.004"):
+        run_setup(ScenarioSetup(torque_plant, controller, lambda log, metrics: True, 0.5), "t", {}, duration=0.1, seed=0)
+
+
+def _example(name):
+    done = subprocess.run([sys.executable, str(ROOT / "examples" / name)], capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr[-2000:]
+    return json.loads(done.stdout.strip().splitlines()[-1])
+
+
+def test_the_stand_from_parts_example_stands():
+    assert len((ROOT / "examples" / "stand_from_parts.py").read_text().splitlines()) <= 40
+    out = _example("stand_from_parts.py")
+    assert out["success"] and not out["fell"] and out["limit_violations"] == 0 and out["qp_failures"] == 0
+
+
+def test_the_custom_task_example_turns_the_foot_toward_its_target():
+    out = _example("custom_task.py")
+    assert not out["fell"] and out["error_start"] > 0.09
+    assert out["error_end"] < 0.8 * out["error_start"]
