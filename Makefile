@@ -16,7 +16,7 @@ $(BIN)/.installed: pyproject.toml CMakeLists.txt cmake/daqp.cmake harpy_wbc/nati
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	# the build backend's own requirements in the venv, then an editable build against them (no isolated build
 	# environment: its paths stay the same between builds, so a re-install recompiles only what changed)
-	$(BIN)/python -m pip install --quiet "scikit-build-core==0.11.6" "pybind11==3.1.0" "pin==3.8.0" "cmeel-eigen==3.4.1"
+	$(BIN)/python -m pip install --quiet $$($(BIN)/python -c "import tomllib; print(' '.join(tomllib.load(open('pyproject.toml', 'rb'))['build-system']['requires']))")
 	$(BIN)/python -m pip install --quiet --no-build-isolation -e ".[test,docs]"
 	touch $@
 
