@@ -184,6 +184,7 @@ def run_bench(ticks: int = 3000, progress: bool = False, with_tsid: bool = False
         tsid = {"tick_us": None, "note": "not run: TSID needs its own environment; use --with-tsid"}
     if tsid.get("tick_us"):
         ratios["tsid"] = round(peer["tick"]["median"] / tsid["tick_us"]["median"], 3)
+    ratios["full_tick_vs_placo_peer"] = round(full["tick"]["median"] / placo_times["tick"]["median"], 3)
     return {
         "ticks": ticks,
         "wbc_tick_us": full["tick"],
@@ -199,4 +200,31 @@ def run_bench(ticks: int = 3000, progress: bool = False, with_tsid: bool = False
         "peer_ratios": ratios,
         "mpc_solve_us": mpc["nonlinear"],
         "mpc": mpc,
+        "goals": goals(ratios, mpc),
     }
+
+
+# the speed goals: (what, the figure's key, the aim, the must), ratios against peers measured in the same run
+GOALS = (("peer task set / placo", "placo", 1.0, 1.3), ("peer task set / TSID", "tsid", 1.0, None),
+         ("full Harpy tick / placo's peer tick", "full_tick_vs_placo_peer", 1.0, 1.5))
+MPC_GOALS = {"median": (250.0, 400.0), "p99": (1000.0, None)}  # us: (aim, must)
+
+
+def goals(ratios: dict, mpc: dict) -> list:
+    """Each speed goal with the figure measured: ``met`` is ``"aim"``, ``"must"``, ``"no"`` or ``"not run"``."""
+    out = []
+
+    def judge(figure, aim, must):
+        if figure is None:
+            return "not run"
+        return "aim" if figure <= aim else "must" if must is not None and figure <= must else "no"
+
+    for what, key, aim, must in GOALS:
+        figure = ratios.get(key)
+        out.append({"goal": what, "figure": figure, "aim": aim, "must": must, "met": judge(figure, aim, must)})
+    for form in ("qp", "nonlinear"):
+        for stat, (aim, must) in MPC_GOALS.items():
+            figure = mpc[form][stat]
+            out.append({"goal": f"LIP MPC {form} form {stat} (us)", "figure": figure, "aim": aim, "must": must,
+                        "met": judge(figure, aim, must)})
+    return out

@@ -195,6 +195,10 @@ def _cmd_bench(args) -> int:
     for form in ("qp", "nonlinear"):
         print(f"LIP MPC, {form} form: median {mpc[form]['median']} us, p99 {mpc[form]['p99']} us "
               f"({mpc[form]['failures']} fallbacks; horizon {mpc['horizon']}, {mpc['plugin']})")
+    print("speed goals (figure, aim, must -> met):")
+    for g in report["goals"]:
+        must = "-" if g["must"] is None else g["must"]
+        print(f"  {g['goal']}: {g['figure']} (aim {g['aim']}, must {must}) -> {g['met']}")
     return 0
 
 

@@ -79,7 +79,7 @@ def test_the_uphill_push_keeps_the_feet_inside_the_pyramid_and_the_gimbals_insid
     push_collective_fraction asks for lets the gimbals (+/-0.5 rad) tilt that far with 30 % to spare."""
     import math
 
-    from harpy_wbc.locomotion.walker import PUSH_COLLECTIVE_MARGIN, push_angle, push_collective_fraction
+    from harpy_wbc.locomotion.slope_push import PUSH_COLLECTIVE_MARGIN, push_angle, push_collective_fraction
     from harpy_wbc.wbc.problem import inscribed_friction
 
     mu = inscribed_friction(0.7, 0.1)

@@ -164,8 +164,7 @@ class JumpWalker(Walker):
             self.stance = "left" if self.stance == "right" else "right"
             self.mpc.reset()
             self._next_mpc = -math.inf
-            self._previous = None
-            self.disturbance[:] = 0.0
+            self.observer.reset()
         refs = References(com=com, com_velocity=vel, com_acceleration=acc, base_rotation=rotation, posture=self.posture,
                           contact=contact, swing=swing, max_thrust_fraction=3.0, thrust_effort=0.01,
                           thrust_ref=np.array([[0.0, lift], [0.0, lift]]))

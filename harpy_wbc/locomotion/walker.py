@@ -19,14 +19,14 @@ Each tick :class:`Walker` turns the measured state into :class:`~harpy_wbc.wbc.p
   :math:`p'` from the planned thrust) and the present position and velocity as the reference; the
   MPC's footholds close the loop. Vertically the CoM is held ``com_height`` above the ground under
   it. Before ``start_time`` the robot stands (PD on the initial CoM).
-* **Disturbance observer.** What the LIP does not explain (a double support, the CoM's bobbing, the
+* **Disturbance observer** (:class:`~harpy_wbc.locomotion.observer.DisturbanceObserver`). What the LIP does not explain (a double support, the CoM's bobbing, the
   legs' swing, a slope's pull) shows as :math:`d = \ddot c_{measured} - \omega^2 (c - p')`; its low-pass
   estimate (``observer_time``) goes to the MPC as a constant acceleration over the horizon, which makes
   the plan offset-free (without it the robot drifts about 0.1 m/s from the commanded speed). A one-tick
   residual above ``observer_impulse`` (30 m/s^2, a 6 cm/s velocity step in 2 ms) is an impulse, a push or an
   impact: the plan starts from the velocity it left, and it is not learnt as a lasting force (a 1 N s push
   reads as 125 m/s^2 for one tick; learnt, it made the MPC step for a force that was gone).
-* **Speed integral.** The speed handed to the MPC is the command plus
+* **Speed integral** (:class:`~harpy_wbc.locomotion.observer.SpeedIntegral`). The speed handed to the MPC is the command plus
   :math:`k_i \int (v_{cmd} - v)\, dt` (bounded by ``max_speed_bias``, and below): the loop's own offset (about 30 %
   short at 0.5 m/s without it, from the landing impacts the LIP does not model) is integrated out, as a
   cruise control would. The offset is a share of the command (the bias settles at 0.2-0.25 of it), so the
@@ -70,8 +70,8 @@ Each tick :class:`Walker` turns the measured state into :class:`~harpy_wbc.wbc.p
   thrust), and spend nothing before the push (a 3 N s push over 7 s: 2.2 kJ against 3.8 kJ). Walking
   (``walk --set fans_on_demand=on``, ``push --set speed=0.5``) the legs' walking gait carries the robot up to 0.75 m/s
   with the fans asleep, and a push wakes them the same way (docs/scenarios/push.md). With ``fans_sleep_after`` the
-  woken fans sleep again: once the heading-frame velocity error, low-passed over :data:`FANS_CALM_TIME`, has stayed
-  under :data:`FANS_CALM_SPEED` that long, their collective winds down linearly over ``fans_sleep_ramp`` (another
+  woken fans sleep again (:mod:`harpy_wbc.locomotion.fan_policy`): once the heading-frame velocity error, low-passed
+  over ``FANS_CALM_TIME``, has stayed under ``FANS_CALM_SPEED`` that long, their collective winds down linearly over ``fans_sleep_ramp`` (another
   impulse wakes them again at once). A fan failure's handler, once it has found one, owns the fans instead.
 * **A gentle start** (``speed_rate``). The speed command can follow ``speed`` at a bounded rate, from 0 at
   ``start_time`` and after any change of ``speed``; the legs alone need it to start walking
@@ -121,6 +121,9 @@ import numpy as np
 
 from harpy_wbc.errors import ParameterError, is_nonnegative_number
 from harpy_wbc.gait.swing import SwingTrajectory
+from harpy_wbc.locomotion.fan_policy import FansOnDemand
+from harpy_wbc.locomotion.observer import DisturbanceObserver, SpeedIntegral
+from harpy_wbc.locomotion.slope_push import PUSH_COLLECTIVE_MARGIN, SlopePush, push_angle
 from harpy_wbc.world.constants import SIDES
 from harpy_wbc.model.robot import HarpyModel
 from harpy_wbc.mpc.lip_mpc import LipMpc, MpcConfig, MpcPlan
@@ -149,14 +152,7 @@ HALT_STEP_MARGIN = 0.03  # m: stepping toward a stand, the swing foot lands this
 HALT_STEP_REACH = 0.5
 HALT_MAX_STAGGER = 0.08  # m: a stand begins only with the feet this close to side by side (along the heading)
 HALT_FORCE_REGULARIZATION = 1e-1  # standing, the QP's weight on the feet's forces (1e-4 walking), N^-2: see _halt_refs
-# fans on demand, sleeping again: calm is the heading-frame velocity error, low-passed over 0.5 s (about a left-right
-# stride of the legs' gait, so the sway averages out), under 0.15 m/s
-FANS_CALM_TIME = 0.5  # s
-FANS_CALM_SPEED = 0.15  # m/s
-# ... and asleep (with fans_sleep_after), a low-passed error above 0.3 m/s wakes them: the legs are losing the walk
-FANS_WAKE_SPEED = 0.3  # m/s
 SPEED_BIAS_FLOOR = 0.05  # m/s: the speed integral's bound at a zero command (WalkerConfig.speed_bias_fraction)
-PUSH_COLLECTIVE_MARGIN = 1.3  # the gimbal cone is met by chords, and the fans lag: keep this much more lift
 
 
 def level_rotation(yaw: float) -> np.ndarray:
@@ -178,21 +174,6 @@ def hip_reach(robot: HarpyModel) -> float:
     data = robot.model.createData()
     pin.framesForwardKinematics(robot.model, data, q)
     return float(data.oMf[robot.frame_ids["left_foot"]].translation[1] - q[1])
-
-
-def push_angle(rise: float, friction: float, margin: float) -> float:
-    """How far (rad) the fans must lean the feet's force back from the vertical on ground rising at ``rise`` (rad):
-    a vertical force leans ``rise`` from the ground's normal, the friction ``friction`` allows ``atan(friction)``, and
-    the force is kept ``margin`` (rad) inside it; 0 where friction suffices."""
-    return max(0.0, rise - math.atan(friction) + margin)
-
-
-def push_collective_fraction(push_angle: float, gimbal_range: float) -> float:
-    """The share of the weight the fans must lift for their gimbals to push forward by ``tan(push_angle)`` of the
-    feet's load: ``F_x = tan(phi) (m g - T) <= tan(gamma) T`` gives ``T / m g >= tan(phi) / (tan(gamma) + tan(phi))``,
-    times :data:`PUSH_COLLECTIVE_MARGIN`."""
-    t = math.tan(push_angle)
-    return PUSH_COLLECTIVE_MARGIN * t / (math.tan(gimbal_range) + t)
 
 
 @dataclass
@@ -318,10 +299,10 @@ class Walker:
         self.touchdown_time = -math.inf
         self.plan: MpcPlan | None = None
         self._next_mpc = -math.inf
-        self.disturbance = np.zeros(2)  # heading frame, m/s^2
-        self.speed_bias = 0.0  # m/s, the speed integral
+        self.observer = DisturbanceObserver(c.observer_time, c.observer_impulse)
+        self.speed_integral = SpeedIntegral(c.speed_integral_gain, c.max_speed_bias, c.speed_bias_fraction,
+                                            SPEED_BIAS_FLOOR)
         self._last_t: float | None = None
-        self._previous: tuple | None = None  # (t, CoM velocity, model acceleration) of the last tick
         self._stand_com: np.ndarray | None = None
         self.steps = 0
         self._halted = False
@@ -330,16 +311,26 @@ class Walker:
         self._failure_thrust: float | None = None  # the fans' thrust then (N), where the other fan's ramp starts
         self.speed_command = 0.0  # m/s along the heading: ``speed``, followed at ``speed_rate`` (from 0 at the start)
         self.roll = 0.0  # rad, the torso's roll reference of the last tick (``roll_gain``; heading frame)
-        self.fan_wakes: list[tuple[float, float | None]] = []  # with ``fans_on_demand``: (woken, asleep again or None), s
-        self._calm_error = np.zeros(2)  # m/s, heading frame: the low-passed velocity error the fans' sleep waits on
-        self._calm_since: float | None = None  # s, since when it has been below FANS_CALM_SPEED
-        self._calm_tick: float | None = None  # s, the last tick it was filtered
-        self._winding: tuple[float, float] | None = None  # (s, N): when the fans began to wind down, and their thrust
+        self.fan_policy = FansOnDemand(c.fans_on_demand, c.fans_sleep_after, c.fans_sleep_ramp, robot.mass)
         self._failure_roll = 0.0  # rad, ... when the fan failure was found (eased back to level from there)
         self.touchdowns: list[dict] = []  # per touchdown: time, side, planned and actual foot position (m)
         self.liftoffs: list[tuple[float, str]] = []  # per lift-off: time (s), side
         self.late_touchdowns = 0
         self.log: dict = {}
+
+    @property
+    def disturbance(self) -> np.ndarray:
+        """The disturbance observer's estimate (heading frame, m/s^2)."""
+        return self.observer.value
+
+    @disturbance.setter
+    def disturbance(self, value) -> None:
+        self.observer.value = np.asarray(value, dtype=float)
+
+    @property
+    def speed_bias(self) -> float:
+        """The speed integral (m/s) added to the command the MPC is given."""
+        return self.speed_integral.bias
 
     # ---------------------------------------------------------------------------------------------
     def _setup(self, state: RobotState) -> None:
@@ -351,12 +342,7 @@ class Walker:
         self.lip = ThrusterLip(mass=self.robot.mass, z_c=self.com_height, arm=float(np.mean([abs(f[1]) for f in fans])),
                                fan_x=float(np.mean([f[0] for f in fans])), fan_height=float(np.mean([f[2] for f in fans])),
                                g=c.gravity, max_thrust=self.robot.params.thruster.max_thrust - 0.5 * c.relief_thrust)
-        self.push_angle = self.peak_push_angle = 0.0  # rad, the fans' forward push now and its largest (see _update_push)
-        self.push_tan = 0.0
-        self.pivot_lag = np.zeros(2)
-        # the steepest push the collective cap leaves the gimbals: PUSH_COLLECTIVE_MARGIN t / (tan gamma + t) <= cap
-        tan_gimbal, cap = math.tan(self.robot.params.thruster.gimbal_range), c.max_collective_fraction
-        self.max_push_angle = math.atan(cap * tan_gimbal / (PUSH_COLLECTIVE_MARGIN - cap)) if cap < PUSH_COLLECTIVE_MARGIN else 0.5 * math.pi
+        self.slope_push = SlopePush(self.lip, self.robot.params.thruster.gimbal_range, c.max_collective_fraction)
         self._set_step_width(0.5 * abs(float(feet[0][1] - feet[1][1])) if c.step_width is None else c.step_width)
         self.hip_reach = hip_reach(self.robot)
         self.mpc = LipMpc(self.lip, self.mpc_config)
@@ -416,26 +402,22 @@ class Walker:
         return z_c * (self.push_tan - math.tan(rise + cone)), z_c * (self.push_tan - math.tan(rise - cone))
 
     def _update_push(self, t: float, state: RobotState) -> None:
-        """Move the push angle toward what the ground ahead needs (at ``push_rate``), keep the MPC's collective above
-        what it costs, and set the pivot lag it makes: the effective pivot trails the foot by
-        ``delta = (z_c + h) tan(phi)`` (heading frame)."""
+        """Move the push angle toward what the ground ahead needs (:class:`~harpy_wbc.locomotion.slope_push.SlopePush`)
+        and keep the MPC's collective above what it costs."""
         c = self.cfg
-        wanted = min(push_angle(self.ground_rise(state), c.plan_friction, c.push_margin), self.max_push_angle)
+        wanted = min(push_angle(self.ground_rise(state), c.plan_friction, c.push_margin), self.slope_push.max_angle)
         dt = 0.0 if self._last_t is None else max(t - self._last_t, 0.0)
-        step = c.push_rate * dt
-        self.push_angle += min(max(wanted - self.push_angle, -step), step)
-        self.peak_push_angle = max(self.peak_push_angle, self.push_angle)
-        self.push_tan = math.tan(self.push_angle)
-        self.pivot_lag[0] = (self.lip.z_c + self.lip.fan_height) * self.push_tan
-        self.mpc_config.min_collective_fraction = (push_collective_fraction(self.push_angle, self.robot.params.thruster.gimbal_range)
-                                                   if self.push_angle > 0 else 0.0)
+        self.mpc_config.min_collective_fraction = self.slope_push.update(wanted, c.push_rate * dt)
 
     def push_force(self, f_left: float, f_right: float) -> float:
         """The fans' forward force (N, heading frame) with these vertical thrusts: ``m g_eff tan(phi)``."""
-        if self.push_tan == 0.0:
-            return 0.0
-        m = self.lip.mass  # the robot's (HarpyModel.mass sums the URDF's inertias at every call)
-        return m * max(self.lip.g - (f_left + f_right) / m, 0.0) * self.push_tan
+        return self.slope_push.force(f_left, f_right)
+
+    # the slope push's figures, by their names on the walker
+    push_angle = property(lambda self: self.slope_push.angle)  # rad, the fans' forward push now
+    peak_push_angle = property(lambda self: self.slope_push.peak_angle)  # rad, its largest
+    push_tan = property(lambda self: self.slope_push.tan)
+    pivot_lag = property(lambda self: self.slope_push.pivot_lag)  # m, heading frame: the effective pivot behind the foot
 
     def _on_fan_failure(self, failed) -> None:
         """Replan without the failed fan; switch to the ``on_fan_failure`` gait (the MPC is rebuilt for its
@@ -581,20 +563,8 @@ class Walker:
                                           self.push_force(thrust[0], thrust[1]))
         except ParameterError:  # the fans carry the weight: no pendulum to compare with
             model = None
-        previous = self._previous
-        self._previous = None if model is None else (t, velocity, model)
-        if previous is None or c.observer_time <= 0:
-            return
-        dt = t - previous[0]
-        if dt <= 0:
-            return
-        residual = (velocity - previous[1]) / dt - previous[2]
-        if math.hypot(*residual.tolist()) > c.observer_impulse:  # a velocity step: the plan starts from it, no force to learn
-            if c.fans_on_demand:
-                self._wake_fans(t)
-            return
-        self.disturbance += min(dt / c.observer_time, 1.0) * (residual - self.disturbance)
-        self.disturbance[:] = [min(max(x, -3.0), 3.0) for x in self.disturbance.tolist()]
+        if self.observer.update(t, velocity, model) and c.fans_on_demand:  # an impulse: a push wakes the fans
+            self._wake_fans(t)
 
     def _liftoff(self, t: float, state: RobotState, side: str) -> None:
         c = self.cfg
@@ -699,11 +669,7 @@ class Walker:
         self._observe(t, state, thrust_now)
         if self._last_t is not None and c.speed_integral_gain > 0:
             error = self.speed_command - float(self._to_heading(state.com_velocity[:2])[0])
-            bound = min(c.max_speed_bias, SPEED_BIAS_FLOOR + c.speed_bias_fraction * abs(self.speed_command))
-            bias = self.speed_bias + c.speed_integral_gain * error * (t - self._last_t)
-            if abs(bias) > bound and abs(bias) > abs(self.speed_bias):  # may not grow past the bound
-                bias = math.copysign(max(bound, abs(self.speed_bias)), bias)
-            self.speed_bias = bias
+            self.speed_integral.update(error, self.speed_command, t - self._last_t)
         self._last_t = t
         if self.phase == "double" and c.halt and self._halted:  # standing: the MPC's steps are not needed
             return self._halt_refs(t, state, z_ref, failed)
@@ -816,55 +782,27 @@ class Walker:
     @property
     def _fans_asleep(self) -> bool:
         """With ``fans_on_demand``, before an impulse has woken the fans (or after they slept again)."""
-        return self.cfg.fans_on_demand and not (self.fan_wakes and self.fan_wakes[-1][1] is None)
+        return self.fan_policy.asleep
+
+    @property
+    def fan_wakes(self) -> list:
+        """With ``fans_on_demand``: (woken, asleep again or None) per wake, s."""
+        return self.fan_policy.wakes
 
     def fans_awake_time(self) -> float:
         """With ``fans_on_demand``: how long (s) the fans have been awake, up to the last tick."""
-        return sum((self._last_t if asleep is None else asleep) - woken for woken, asleep in self.fan_wakes)
+        return self.fan_policy.awake_time(self._last_t)
 
     def _wake_fans(self, t: float) -> None:
-        """An impulse or a drift: both fans may be planned again (one that died meanwhile is found next tick); a
-        wind-down stops."""
-        if not (self._fans_asleep or self._winding is not None):  # awake already (a failed fan's zero is kept)
-            return
-        if self._fans_asleep:
-            self.fan_wakes.append((t, None))
-        self._winding, self._calm_since = None, None
-        self.mpc.fan_max[:] = self.lip.max_thrust
+        self.fan_policy.wake(t, self.mpc.fan_max, self.lip.max_thrust)
 
     def _fans_on_demand_refs(self, t: float, state: RobotState, refs: References) -> None:
-        """Fans on demand, each walking tick. The heading-frame velocity error is low-passed over
-        :data:`FANS_CALM_TIME`. Asleep or winding down, an error above :data:`FANS_WAKE_SPEED` wakes the fans (the legs
-        are losing the walk); asleep, the QP lifts nothing. Awake with ``fans_sleep_after``: once the error has stayed
-        under :data:`FANS_CALM_SPEED` that long, the collective winds down linearly over ``fans_sleep_ramp`` from what
-        it was, and the fans are asleep again."""
-        c = self.cfg
-        if c.fans_sleep_after is not None:  # the error only the sleep and its drift wake read
+        """Fans on demand, each walking tick (:class:`~harpy_wbc.locomotion.fan_policy.FansOnDemand`)."""
+        error = None
+        if self.cfg.fans_sleep_after is not None:
             error = self._to_heading(state.com_velocity[:2]) - np.array([self.speed_command, 0.0])
-            dt = 0.0 if self._calm_tick is None else t - self._calm_tick
-            self._calm_tick = t
-            self._calm_error += min(dt / FANS_CALM_TIME, 1.0) * (error - self._calm_error)
-            speed_error = float(np.linalg.norm(self._calm_error))
-            if speed_error > FANS_WAKE_SPEED and self._failure_time is None:  # drifting
-                self._wake_fans(t)
-        if self._fans_asleep:
-            refs.max_thrust_fraction = 0.0
-            return
-        if c.fans_sleep_after is None or self._failure_time is not None:  # a failed fan's handler owns the fans
-            return
-        if self._winding is None:
-            calm = speed_error < FANS_CALM_SPEED
-            self._calm_since = (self._calm_since if self._calm_since is not None else t) if calm else None
-            if self._calm_since is not None and t - self._calm_since >= c.fans_sleep_after:
-                self._winding = (t, float(np.sum(state.thrust)))
-        if self._winding is not None:
-            ramp = max(0.0, 1.0 - (t - self._winding[0]) / c.fans_sleep_ramp)
-            self.mpc.fan_max[:] = ramp * self.lip.max_thrust
-            refs.max_thrust_fraction = ramp * self._winding[1] / (self.robot.mass * GRAVITY) + 1e-3 * ramp
-            if ramp == 0.0:  # asleep again
-                self.fan_wakes[-1] = (self.fan_wakes[-1][0], t)
-                self._winding = None
-                refs.max_thrust_fraction = 0.0
+        self.fan_policy.update(t, error, float(np.sum(state.thrust)) if self.fan_policy.sleep_after is not None else 0.0,
+                               self._failure_time is not None, refs, self.mpc.fan_max, self.lip.max_thrust)
 
     def _set_heading(self, heading: float) -> None:
         """The walk's heading (rad, world yaw): its frame and the torso's level reference."""

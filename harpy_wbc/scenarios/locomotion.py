@@ -20,7 +20,8 @@ from harpy_wbc.errors import ParameterError
 from harpy_wbc.estimation.base_state import BaseStateEstimator
 from harpy_wbc.metrics.estimate import estimation_errors
 from harpy_wbc.governor.erg import ComGovernor
-from harpy_wbc.locomotion.walker import Walker, WalkerConfig, push_angle, push_collective_fraction
+from harpy_wbc.locomotion.slope_push import push_angle, push_collective_fraction
+from harpy_wbc.locomotion.walker import Walker, WalkerConfig
 from harpy_wbc.locomotion.walking_controller import StandPhaseGovernor, WalkingController
 from harpy_wbc.model.robot import load_harpy
 from harpy_wbc.scenarios.base import Key, Scenario, ScenarioSetup
