@@ -23,9 +23,9 @@ os.environ.setdefault("HARPY_WBC_MPC_BUDGET_S", "10")  # read by the workers' Mp
 def _run(job):
     swing, duration = job
     from harpy_wbc import scenarios
-    from harpy_wbc.scenarios import locomotion
+    from harpy_wbc.locomotion import presets
 
-    locomotion.LEGS_ONLY_GAIT["swing_time"] = swing
+    presets.LEGS_ONLY_GAIT["swing_time"] = swing
     result = scenarios.run("push", {"impulse_ns": 0.0, "thrusters": False}, duration=duration)
     log, walker = result.log, result.setup.controller.reference
     late = log.t >= 3.0

@@ -34,10 +34,10 @@ LOADED_N = 10.0
 
 def _run(job):
     label, name, params, duration, start, double_support = job
-    from harpy_wbc.scenarios import locomotion
+    from harpy_wbc.locomotion import presets
 
     if double_support is not None:
-        locomotion.LEGS_WALKING_DOUBLE_SUPPORT = double_support
+        presets.LEGS_WALKING_DOUBLE_SUPPORT = double_support
     result = scenarios.run(name, params, duration=duration)
     log = result.log
     loads, dragged = [], []

@@ -43,9 +43,9 @@ def _use_legs_gait(changes):
     """Worker set-up: the legs-only gait (``LEGS_ONLY_GAIT``: the legs alone's, the fans on demand's, and stepping in
     place the fans' too) with these WalkerConfig fields changed (``yaw_rate_gain`` None: the orientation PD, the
     baseline)."""
-    from harpy_wbc.scenarios import locomotion
+    from harpy_wbc.locomotion import presets
 
-    locomotion.LEGS_ONLY_GAIT.update(changes)
+    presets.LEGS_ONLY_GAIT.update(changes)
 
 
 def _run(job):

@@ -7,11 +7,11 @@ import pytest
 
 from harpy_wbc import scenarios
 from harpy_wbc.errors import ParameterError
+from harpy_wbc.locomotion import presets
 from harpy_wbc.locomotion.walker import Walker, WalkerConfig
 from harpy_wbc.model.robot import load_harpy
 from harpy_wbc.mpc.lip_mpc import LipMpc, MpcConfig
 from harpy_wbc.reduced.lip import ThrusterLip
-from harpy_wbc.scenarios import locomotion
 from harpy_wbc.scenarios.runner import run_setup
 from harpy_wbc.world.terrain import Terrain
 from harpy_wbc.wbc.controller import FanMonitor
@@ -294,8 +294,8 @@ def test_the_legs_alone_walk_from_rest_with_longer_double_supports_and_a_gentle_
     _check_common(m)
     assert m["thrust_energy_j"] == 0.0 and not m["fell"], m
     assert abs(np.mean(r.log.v[r.log.t > 3.0, 0]) - 0.5) <= 0.1
-    monkeypatch.setattr(locomotion, "LEGS_WALKING_DOUBLE_SUPPORT", locomotion.LEGS_ONLY_GAIT["double_support_time"])
-    monkeypatch.setattr(locomotion, "LEGS_SPEED_RATE", 1e3)
+    monkeypatch.setattr(presets, "LEGS_WALKING_DOUBLE_SUPPORT", presets.LEGS_ONLY_GAIT["double_support_time"])
+    monkeypatch.setattr(presets, "LEGS_SPEED_RATE", 1e3)
     assert scenarios.run("walk", params, duration=6.0).metrics["fell"]
 
 
@@ -652,8 +652,8 @@ def test_on_the_legs_after_a_fan_failure_the_feet_lift_less_loaded(monkeypatch):
 
     fail_time = 3.5
     medians = {}
-    for double_support in (0.03, locomotion.LEGS_WALKING_DOUBLE_SUPPORT):
-        monkeypatch.setattr(locomotion, "LEGS_WALKING_DOUBLE_SUPPORT", double_support)
+    for double_support in (0.03, presets.LEGS_WALKING_DOUBLE_SUPPORT):
+        monkeypatch.setattr(presets, "LEGS_WALKING_DOUBLE_SUPPORT", double_support)
         r = scenarios.run("thruster-failure", {"fail": "left", "fail_time": fail_time, "reaction": "legs"}, duration=6.5)
         m, log = r.metrics, r.log
         loads = [log.foot_force[np.searchsorted(log.t, t), 0 if side == "left" else 1, 2]
@@ -661,7 +661,7 @@ def test_on_the_legs_after_a_fan_failure_the_feet_lift_less_loaded(monkeypatch):
         medians[double_support] = float(np.median(loads)) if loads else np.inf
     assert m["limit_violations"] == 0
     assert not m["fell"], m  # (the last run: the reaction's own)
-    assert medians[locomotion.LEGS_WALKING_DOUBLE_SUPPORT] < 0.6 * medians[0.03], medians
+    assert medians[presets.LEGS_WALKING_DOUBLE_SUPPORT] < 0.6 * medians[0.03], medians
 
 
 def test_on_the_legs_alone_after_a_fan_failure_the_heading_gives_way_to_the_torsos_yaw():

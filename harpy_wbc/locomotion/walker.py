@@ -75,7 +75,7 @@ Each tick :class:`Walker` turns the measured state into :class:`~harpy_wbc.wbc.p
   impulse wakes them again at once). A fan failure's handler, once it has found one, owns the fans instead.
 * **A gentle start** (``speed_rate``). The speed command can follow ``speed`` at a bounded rate, from 0 at
   ``start_time`` and after any change of ``speed``; the legs alone need it to start walking
-  (``harpy_wbc.scenarios.locomotion.LEGS_SPEED_RATE``).
+  (``harpy_wbc.locomotion.presets.LEGS_SPEED_RATE``).
 * **Friction in the plan** (``plan_friction`` :math:`\mu`): the pendulum's foot force leans
   :math:`F_x / F_z = (c - p')/z_c - \tan\phi` from the vertical (heading frame, :math:`p'` the effective pivot). On
   ground rising at :math:`\theta` along the heading, the friction cone about its normal allows

@@ -20,6 +20,7 @@ from harpy_wbc.errors import ParameterError
 from harpy_wbc.estimation.base_state import BaseStateEstimator
 from harpy_wbc.metrics.estimate import estimation_errors
 from harpy_wbc.governor.erg import ComGovernor
+from harpy_wbc.locomotion import presets
 from harpy_wbc.locomotion.slope_push import push_angle, push_collective_fraction
 from harpy_wbc.locomotion.walker import Walker, WalkerConfig
 from harpy_wbc.locomotion.walking_controller import StandPhaseGovernor, WalkingController
@@ -30,38 +31,6 @@ from harpy_wbc.sim.plant import HarpyPlant, PlantConfig
 from harpy_wbc.world.terrain import Terrain
 from harpy_wbc.wbc.problem import WbcConfig, inscribed_friction
 from harpy_wbc.world.constants import GRAVITY
-
-START_TIME = 0.5  # s: the robot stands (and shifts its weight) before its first step
-# without fans the lateral sway must be caught by the feet alone: narrower, slower steps (measured: with the
-# default 0.25 s swings the legs alone fall within 6 s in place; with these they step in place for 10 s)
-# the legs alone: quick steps (w T = 1.1 for the bare pendulum, where 0.3 + 0.1 s gave 1.8: each step's error grew
-# 6-fold), the walks' width, the 80 ms foothold freeze (see docs/scenarios/push.md for the sweep)
-# stepping in place they swing for 0.21 s (session 16: the walking gait's 0.22 s, tuned before the plant's base velocity
-# was fixed, recovered 1 N s in 16 of 32 pushes spread over 3.0-4.65 s and 2 N s in 7; 0.21 s: 32 and 21, 0.20 s: 32
-# and 14; 0.18 and 0.25 s fell unpushed; docs/scenarios/push.md)
-LEGS_ONLY_GAIT = {"swing_time": 0.21, "double_support_time": 0.03, "step_width": 0.10, "double_support_gain": 5.0,
-                  "freeze_time": 0.08, "approach_height": 0.0}
-# after a fan failure the survivor winds down and no fan is left to turn the body: its yaw is steered by a rate, not
-# held by the orientation PD (Walker's module doc). Measured on 252 failure cases: 222 survive instead of 200. On the
-# legs alone pushed (96 cases) it made no difference (66 recovered instead of 67), so the push baseline keeps the PD
-# (docs/scenarios/thruster-failure.md)
-YAW_RATE_GAIN = 3.0  # 1/s
-AFTER_FAN_FAILURE = {"yaw_rate_gain": YAW_RATE_GAIN}
-# walking (not in place) on the legs, the double supports last 0.05 s, not the legs-only gait's 0.03: in 0.03 s the
-# leaving foot's load cannot move through its ankle spring (17 N at lift-off, median, after a fan failure), the foot
-# is dragged at the friction limit, and the feet's opposed forward forces twist the body (22 deg in 0.2 s traced).
-# After a fan failure at 0.3 m/s: 125 of 126, and 168 of 168 on held-out times, survive, against 113 and 154. Walking
-# from rest (20 s, with LEGS_SPEED_RATE): 0.1-0.75 m/s walk, where 0.03 s fell from 0.3 m/s on. Stepping in
-# place the legs alone keep 0.03 s: pushed they recover more with it (0.5 N s in 8 of 8 cases, against 5 of 8), and
-# unpushed their feet slide 4 mm instead of 17 (benchmarks/liftoff_load.py, docs/scenarios/thruster-failure.md)
-LEGS_WALKING_DOUBLE_SUPPORT = 0.05  # s
-LEGS_WALKING_SWING = 0.22  # s: walking, the legs alone swing 0.22 s (measured with it: the figures below)
-# ... and from rest the legs alone speed up at 0.5 m/s^2: with the whole command at once the first steps fell (1.3-2
-# s into the walk at 0.3-0.7 m/s with 0.05 s double supports; 0.25 m/s^2 walks too, measured, docs/scenarios/walk.md)
-LEGS_SPEED_RATE = 0.5  # m/s^2
-# ... and so they walk 0.1-0.75 m/s for 20 s (0.8 m/s fell at 11.6 s; benchmarks/legs_alone_walk.py)
-LEGS_MAX_SPEED = 0.75  # m/s
-
 
 # the controller's view of the base: the simulator's state, or estimated from what the robot senses
 ESTIMATOR_KEY = Key("estimator", False, "on: the controller reads the base's pose and twist from a Kalman filter on the "
@@ -101,8 +70,8 @@ def walking_setup(params: dict, seed: int, *, terrain: Terrain | None = None, wa
     if fail is not None:
         plant.thrusters.fail(*fail)
     weight = robot.mass * GRAVITY
-    gait = {} if thrusters else LEGS_ONLY_GAIT
-    walker_config = WalkerConfig(start_time=START_TIME, gravity=planner_gravity, relief_thrust=relief_thrust,
+    gait = {} if thrusters else presets.LEGS_ONLY_GAIT
+    walker_config = WalkerConfig(start_time=presets.START_TIME, gravity=planner_gravity, relief_thrust=relief_thrust,
                                  max_collective_fraction=thrust_share if thrusters else 0.0, **{**gait, **(walker or {})})
     walk = make_walker(robot, walker_config, terrain=plant.config.terrain)
     cap = min(1.0, (relief_thrust + thrust_share * robot.mass * planner_gravity) / weight + 0.1)
@@ -129,7 +98,7 @@ def walking_setup(params: dict, seed: int, *, terrain: Terrain | None = None, wa
         return out
 
     return ScenarioSetup(plant, controller, success or (lambda log, m: not m["fell"]), nominal,
-                         travel_direction=travel, walk_start=START_TIME, extra_metrics=extra_metrics, monitor=monitor)
+                         travel_direction=travel, walk_start=presets.START_TIME, extra_metrics=extra_metrics, monitor=monitor)
 
 
 def _speed_ok(measured: float, commanded: float) -> bool:
@@ -211,16 +180,16 @@ def legs_gait(speed: float, fans_on_demand: bool, sleep_after: float = 0.0) -> d
     """The walker fields of the legs-first gait at ``speed`` (m/s): the legs-only gait (fans asleep until an impulse
     with ``fans_on_demand``, asleep again after ``sleep_after`` s of calm when > 0), and when walking its longer swings
     and double supports and gentle start."""
-    gait = {**LEGS_ONLY_GAIT, "fans_on_demand": fans_on_demand, "fans_sleep_after": sleep_after if sleep_after > 0 else None}
-    if speed != 0.0:  # see LEGS_WALKING_DOUBLE_SUPPORT, LEGS_WALKING_SWING and LEGS_SPEED_RATE
-        gait.update(_legs_walking(), speed_rate=LEGS_SPEED_RATE)
+    gait = {**presets.LEGS_ONLY_GAIT, "fans_on_demand": fans_on_demand, "fans_sleep_after": sleep_after if sleep_after > 0 else None}
+    if speed != 0.0:  # see presets.LEGS_WALKING_DOUBLE_SUPPORT, presets.LEGS_WALKING_SWING and presets.LEGS_SPEED_RATE
+        gait.update(_legs_walking(), speed_rate=presets.LEGS_SPEED_RATE)
     return gait
 
 
 def _legs_walking() -> dict:
     """The legs alone's walking timing, which replaces the in-place gait's (walking, and on the legs after a fan
-    failure): ``LEGS_WALKING_SWING`` and ``LEGS_WALKING_DOUBLE_SUPPORT``."""
-    return {"swing_time": LEGS_WALKING_SWING, "double_support_time": LEGS_WALKING_DOUBLE_SUPPORT}
+    failure): ``presets.LEGS_WALKING_SWING`` and ``presets.LEGS_WALKING_DOUBLE_SUPPORT``."""
+    return {"swing_time": presets.LEGS_WALKING_SWING, "double_support_time": presets.LEGS_WALKING_DOUBLE_SUPPORT}
 
 
 def _legs_first(name: str, params: dict) -> dict:
@@ -236,8 +205,8 @@ def _legs_first(name: str, params: dict) -> dict:
         raise ParameterError(f"{name} fans_sleep_after_s needs fans_on_demand=on (the fans it puts back to sleep)")
     if params["fans_on_demand"] and not params["thrusters"]:
         raise ParameterError(f"{name} fans_on_demand needs thrusters=on (the fans it wakes)")
-    if params["fans_on_demand"] and abs(params["speed"]) > LEGS_MAX_SPEED:
-        raise ParameterError(f"{name} fans_on_demand walks on the legs, measured to {LEGS_MAX_SPEED} m/s; speed "
+    if params["fans_on_demand"] and abs(params["speed"]) > presets.LEGS_MAX_SPEED:
+        raise ParameterError(f"{name} fans_on_demand walks on the legs, measured to {presets.LEGS_MAX_SPEED} m/s; speed "
                              f"{params['speed']!r} m/s needs the fans lifting (fans_on_demand=off)")
     # the legs first (Walker's module doc); stepping in place the fans lift on the legs' quick gait too (docstring)
     if params["fans_on_demand"] or not params["thrusters"] or params["speed"] == 0.0:
@@ -311,7 +280,7 @@ def build_lunar(params: dict, seed: int) -> ScenarioSetup:
     swing = 0.3 / fraction**0.25  # a slower pendulum takes slower steps
 
     def extra(log, walk, controller) -> dict:
-        walking = log.t >= START_TIME + 1.0
+        walking = log.t >= presets.START_TIME + 1.0
         support = log.foot_force[walking, :, 2].sum(axis=1)  # what the ground carries, from MuJoCo's contacts
         g_eff = float(support.mean()) / robot_mass
         return {"target_gravity_mps2": round(target, 4), "effective_gravity_mps2": round(g_eff, 4),
@@ -361,11 +330,11 @@ def build_failure(params: dict, seed: int) -> ScenarioSetup:
     # so ``reaction=stand`` stops at the next double support and stands, the other fan's gimbal holding the
     # sagittal plane; ``reaction=legs`` winds the other fan down and walks on the legs alone, at half speed
     if params["reaction"] == "stand":
-        walker = {"speed": params["speed"], "on_fan_failure": {**AFTER_FAN_FAILURE, "halt": True, "speed": 0.0},
+        walker = {"speed": params["speed"], "on_fan_failure": {**presets.AFTER_FAN_FAILURE, "halt": True, "speed": 0.0},
                   "fan_ramp_down": params["other_fan_ramp_s"]}
     else:
         # ... and lets its heading follow half of the torso's yaw at each touchdown (Walker._follow_yaw)
-        after = {**LEGS_ONLY_GAIT, **_legs_walking(), **AFTER_FAN_FAILURE, "speed": 0.5 * params["speed"],
+        after = {**presets.LEGS_ONLY_GAIT, **_legs_walking(), **presets.AFTER_FAN_FAILURE, "speed": 0.5 * params["speed"],
                  "heading_follow": 0.5}
         walker = {"speed": params["speed"], "on_fan_failure": after, "fan_ramp_down": params["other_fan_ramp_s"]}
     return walking_setup(params, seed, walker=walker, fail=(side, params["fail_time"]), extra=extra)
