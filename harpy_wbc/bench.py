@@ -12,6 +12,8 @@ replayed through a fresh controller, timing every tick:
   (state update, kinematics, solve);
 * ``peers.tsid.tick_us``: with ``--with-tsid``, the same task set in TSID, in its own environment
   (``.venv-tsid``, built on request: see :mod:`harpy_wbc.bench_tsid`); null otherwise;
+* ``interleaved_us``: our full tick, our peer task set and placo's run one after the other on each state; the
+  placo ratios (``peer_ratios``) are taken from it, so a machine whose speed drifts between runs slows all alike;
 * ``mpc_solve_us``: the LIP MPC's nonlinear form by real-time iterations; ``mpc`` has both forms,
   the horizon and the solver plugin.
 
@@ -81,8 +83,9 @@ def time_wbc(states, thrusters: bool = True, native: bool | None = None) -> dict
             "qp_failures": controller.qp_failures, "backend": "c++" if controller.state.native is not None else "python"}
 
 
-def time_placo(states) -> dict:
-    """The peer task set in placo's DynamicsSolver, on the same states."""
+def placo_tick(robot):
+    """The peer task set in placo's DynamicsSolver: a function of one measurement that runs placo's tick
+    (state update, kinematics, solve)."""
     import placo
 
     from harpy_wbc.model.parameters import DEFAULT_URDF
@@ -115,16 +118,41 @@ def time_placo(states) -> dict:
         contact.mu = robot.params.contact.friction
         contact.unilateral = True
     mapping = plain_layout(robot, wrapper.model)
-    times = []
-    for m in states:
-        t0 = time.perf_counter()
+
+    def tick(m):
         q, qd = mapping(m.q, m.v)
         wrapper.state.q = q
         wrapper.state.qd = qd
         wrapper.update_kinematics()
         solver.solve(False)
+
+    return tick
+
+
+def time_placo(states) -> dict:
+    """The peer task set in placo's DynamicsSolver, on the same states."""
+    tick = placo_tick(load_harpy())
+    times = []
+    for m in states:
+        t0 = time.perf_counter()
+        tick(m)
         times.append(time.perf_counter() - t0)
     return {"tick": _stats(times)}
+
+
+def time_interleaved(states) -> dict:
+    """Our full tick, our peer task set and placo's, one after the other on each state: a machine whose speed drifts
+    (a shared or throttled core) slows all three alike, so their ratios hold where separate runs' do not."""
+    robot = load_harpy()
+    runs = {"full": _wbc_controller(robot, thrusters=True), "peer": _wbc_controller(robot, thrusters=False),
+            "placo": placo_tick(robot)}
+    times = {name: [] for name in runs}
+    for m in states:
+        for name, tick in runs.items():
+            t0 = time.perf_counter()
+            tick(m)
+            times[name].append(time.perf_counter() - t0)
+    return {name: _stats(t) for name, t in times.items()}
 
 
 def time_mpc(ticks: int) -> dict:
@@ -171,7 +199,9 @@ def run_bench(ticks: int = 3000, progress: bool = False, with_tsid: bool = False
     say("timing the peer task set (ours, placo) ...")
     peer = time_wbc(states, thrusters=False)
     placo_times = time_placo(states)
-    ratio = peer["tick"]["median"] / placo_times["tick"]["median"]
+    say("timing ours and placo's interleaved, tick by tick (the ratios) ...")
+    interleaved = time_interleaved(states)
+    ratio = interleaved["peer"]["median"] / interleaved["placo"]["median"]
     ratios = {"placo": round(ratio, 3)}
     say("timing the LIP MPC (QP and nonlinear forms) ...")
     mpc = time_mpc(min(ticks, 2000))
@@ -182,9 +212,9 @@ def run_bench(ticks: int = 3000, progress: bool = False, with_tsid: bool = False
         tsid = time_tsid(states, load_harpy(), say)
     else:
         tsid = {"tick_us": None, "note": "not run: TSID needs its own environment; use --with-tsid"}
-    if tsid.get("tick_us"):
+    if tsid.get("tick_us"):  # TSID runs in its own process: its ratio is against our separate peer run
         ratios["tsid"] = round(peer["tick"]["median"] / tsid["tick_us"]["median"], 3)
-    ratios["full_tick_vs_placo_peer"] = round(full["tick"]["median"] / placo_times["tick"]["median"], 3)
+    ratios["full_tick_vs_placo_peer"] = round(interleaved["full"]["median"] / interleaved["placo"]["median"], 3)
     return {
         "ticks": ticks,
         "wbc_tick_us": full["tick"],
@@ -196,6 +226,7 @@ def run_bench(ticks: int = 3000, progress: bool = False, with_tsid: bool = False
         "peer_task_us": peer["tick"],
         "peer_breakdown_us": peer["breakdown"],
         "peers": {"placo": {"tick_us": placo_times["tick"]}, "tsid": tsid},
+        "interleaved_us": interleaved,
         "peer_ratio_placo": round(ratio, 3),
         "peer_ratios": ratios,
         "mpc_solve_us": mpc["nonlinear"],

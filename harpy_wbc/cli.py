@@ -190,7 +190,11 @@ def _cmd_bench(args) -> int:
     for name, peer in report["peers"].items():
         t = peer["tick_us"]
         print(f"peer task set, {name}: " + (f"median {t['median']} us, p99 {t['p99']} us" if t else peer.get("note", "not run")))
-    print("ratio ours / peer (median): " + ", ".join(f"{k} {v}" for k, v in report["peer_ratios"].items()))
+    inter = report["interleaved_us"]
+    print(f"interleaved tick by tick (median us): full {inter['full']['median']}, peer set {inter['peer']['median']}, "
+          f"placo {inter['placo']['median']}")
+    print("ratio ours / peer (median, interleaved; TSID's against the separate run): "
+          + ", ".join(f"{k} {v}" for k, v in report["peer_ratios"].items()))
     mpc = report["mpc"]
     for form in ("qp", "nonlinear"):
         print(f"LIP MPC, {form} form: median {mpc[form]['median']} us, p99 {mpc[form]['p99']} us "
