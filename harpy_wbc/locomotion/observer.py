@@ -58,7 +58,8 @@ class SpeedIntegral:
     Args:
         gain: the integral gain (1/s); 0 switches it off.
         max_bias: its bound (m/s) ...
-        fraction, floor: ... and it grows no further than ``fraction`` of the command plus ``floor`` (m/s).
+        fraction: ... and it grows no further than this share of the command ...
+        floor: ... plus this (m/s).
     """
 
     def __init__(self, gain: float, max_bias: float, fraction: float, floor: float):

@@ -13,6 +13,8 @@ import math
 
 import numpy as np
 
+from harpy_wbc.reduced.lip import ThrusterLip
+
 PUSH_COLLECTIVE_MARGIN = 1.3  # the gimbal cone is met by chords, and the fans lag: keep this much more lift
 
 
@@ -40,7 +42,7 @@ class SlopePush:
         max_collective_fraction: the MPC's cap on the fans' share of the weight.
     """
 
-    def __init__(self, lip, gimbal_range: float, max_collective_fraction: float):
+    def __init__(self, lip: ThrusterLip, gimbal_range: float, max_collective_fraction: float):
         self.lip, self.gimbal_range = lip, gimbal_range
         self.angle = self.peak_angle = 0.0  # rad, the fans' forward push now and its largest
         self.tan = 0.0
