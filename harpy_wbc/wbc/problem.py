@@ -391,6 +391,9 @@ class WbcBuilder:
         self.G[r, L.thrust(0).start + 1] = 1.0
         self.G[r, L.thrust(1).start + 1] = 1.0
         self.eq_rows = {"dynamics": slice(0, self.n_eq)}
+        # each fan's two gimbal rows (row, first column) and the wedge they hold (None: the whole cone, as written above)
+        self._wedge_rows = [(self.rows[f"thrust_{side}"].start, L.thrust(j).start) for j, side in enumerate(SIDES)]
+        self._wedge_key: list = [None, None]
         self.in_rows = {name: slice(sl.start - self.n_eq, sl.stop - self.n_eq) for name, sl in self.rows.items()
                         if name != "dynamics"}
 
@@ -836,19 +839,23 @@ class WbcBuilder:
         ``|t_x| <= tan(gamma) t_z`` (a fan at rest has no direction to keep, and a wedge around a zero thrust leaves
         the solver a degenerate sliver), and the command is still kept within reach (:func:`~harpy_wbc.wbc.solve`)."""
         G, bounds, gamma = self.G, self._gimbal_bounds, self.gimbal
-        for j, side in enumerate(SIDES):
-            r, ts = self.rows[f"thrust_{side}"].start, self.layout.thrust(j)
+        for j in range(2):
             if refs.gimbal_prev is None or gamma == 0.0:
                 lo, hi = -gamma, gamma
             else:
                 prev = float(refs.gimbal_prev[j])
                 prev = min(max(prev, -gamma), gamma) if math.isfinite(prev) else 0.0
                 lo, hi = max(prev - self.gimbal_step, -gamma), min(prev + self.gimbal_step, gamma)
-            bounds[j] = [lo, hi]
-            if (lo, hi) != (-gamma, gamma) and mags[j] >= GIMBAL_WEDGE_MIN_THRUST:
-                G[r, ts] = [math.cos(hi), -math.sin(hi)]
-                G[r + 1, ts] = [-math.cos(lo), math.sin(lo)]
+            bounds[j, 0], bounds[j, 1] = lo, hi
+            wedge = (lo, hi) if (lo, hi) != (-gamma, gamma) and mags[j] >= GIMBAL_WEDGE_MIN_THRUST else None
+            if wedge == self._wedge_key[j]:
+                continue  # the rows hold it already (nothing else writes them)
+            self._wedge_key[j] = wedge
+            r, c = self._wedge_rows[j]
+            if wedge is not None:
+                G[r, c], G[r, c + 1] = math.cos(hi), -math.sin(hi)
+                G[r + 1, c], G[r + 1, c + 1] = -math.cos(lo), math.sin(lo)
             else:
-                G[r, ts] = [1.0, -self._tan_gimbal]
-                G[r + 1, ts] = [-1.0, -self._tan_gimbal]
+                G[r, c], G[r, c + 1] = 1.0, -self._tan_gimbal
+                G[r + 1, c], G[r + 1, c + 1] = -1.0, -self._tan_gimbal
         return bounds.copy()
