@@ -173,6 +173,26 @@ class LipMpc:
         self.nz = 2 * self.n + 2 * self.N
         self._rollout = self._build_rollout()
         self._function = self._build_function()
+        # evaluated through CasADi's buffers: the packed parameters and the outputs are this object's own arrays,
+        # read and written in place (no conversion to and from CasADi's matrices at each call)
+        f = self._function
+        self._params = np.zeros(f.nnz_in(0))
+        self._outputs = [np.zeros(f.nnz_out(i)) for i in range(f.n_out())]  # z, violation, rollout
+        self._buffer, self._evaluate = f.buffer()
+        self._buffer.set_arg(0, memoryview(self._params))
+        for i, out in enumerate(self._outputs):
+            self._buffer.set_res(i, memoryview(out))
+        self._layouts: dict = {}  # (schedule, stance side) -> what they decide (_schedule_layout)
+        # the packed parameters' pieces, in the function's order: x0 and the disturbance, S, e0, z_bar, v_ref, f_now,
+        # T_sel, widths, lat_lo, lat_hi, active, held, held_hi, lean_lo, lean_hi
+        N, n = self.N, self.n
+        sizes = (4, 2, 4 * N * n, 2 * N, self.nz, 8, 2, n * N, n, n, n, n, N, N, N, N)
+        bounds = np.cumsum((0,) + sizes)
+        self._param_slices = [slice(int(a), int(b)) for a, b in zip(bounds[:-1], bounds[1:])]
+        if bounds[-1] != self._params.size:
+            raise RuntimeError(f"the MPC's parameters pack into {bounds[-1]} numbers, its function takes {self._params.size}")
+        # the thrust the fans can reach at each sample from the thrust acting now, both fans (N, without it)
+        self._rate_reach = 0.9 * 2 * c.thrust_rate * (c.control_dt + c.dt * np.arange(N))
         self._z_prev: np.ndarray | None = None
         self.fan_max = np.full(2, lip.max_thrust)  # N per fan [left, right]: 0 for a fan known to have failed
         self.failures = 0
@@ -320,14 +340,22 @@ class LipMpc:
         cons = ca.mtimes(A, z)
         viol = ca.mmax(ca.vertcat(cons - uba, lba - cons, z - ubx, lbx - z))
         X = self._rollout(x0, ca.mtimes(S, z[:2 * n]) + e0, z[2 * n:])
-        return ca.Function("lip_mpc_tick", params, [z, viol, X])
+        # one flat input vector (the parameters column-major, in order): converting 15 numpy arrays into CasADi's
+        # matrices at each call cost more than the solve (about 500 us); one vector converts in a few
+        flat = MX.sym("params", sum(p.numel() for p in params))
+        parts, offset = [], 0
+        for p in params:
+            parts.append(ca.reshape(flat[offset:offset + p.numel()], p.size1(), p.size2()))
+            offset += p.numel()
+        tick = ca.Function("lip_mpc_tick", params, [z, viol, X])
+        return ca.Function("lip_mpc_tick_flat", [flat], tick.call(parts))
 
     # ---------------------------------------------------------------------------------------------
     def schedule(self, t_remaining: float) -> np.ndarray:
         """Index of the foothold carrying each sample (0 = the current stance foot)."""
-        c = self.cfg
-        t = (np.arange(self.N) + 0.5) * c.dt
-        return np.where(t < t_remaining, 0, 1 + np.floor((t - t_remaining) / c.step_time)).astype(int)
+        dt, step = self.cfg.dt, self.cfg.step_time
+        return np.array([0 if t < t_remaining else 1 + math.floor((t - t_remaining) / step)
+                         for t in ((k + 0.5) * dt for k in range(self.N))], dtype=int)
 
     def solve(self, state, stance_foot, stance_side: str, t_remaining: float, velocity_ref=(0.0, 0.0),
               thrust_now=(0.0, 0.0), lane: float | None = None, disturbance=(0.0, 0.0), reach_shift: float = 0.0,
@@ -344,7 +372,7 @@ class LipMpc:
         if stance_side not in ("left", "right"):
             raise ParameterError(f"stance_side must be 'left' or 'right', got {stance_side!r}")
         state = np.asarray(state, float)
-        thrust_now = np.clip(np.asarray(thrust_now, float), 0.0, self.lip.max_thrust)
+        thrust_now = np.minimum(np.maximum(np.asarray(thrust_now, float), 0.0), self.lip.max_thrust)
         try:
             args = (state, np.asarray(stance_foot, float), stance_side, float(t_remaining), np.asarray(velocity_ref, float)[:2],
                     state[1] if lane is None else lane, thrust_now, np.asarray(disturbance, float).reshape(2), float(reach_shift))
@@ -384,6 +412,41 @@ class LipMpc:
         return MpcPlan(footholds=target[None, :], thrust=np.tile(f, (self.N, 1)), com=np.tile(s[:2], (self.N, 1)),
                        com_velocity=np.tile(s[2:], (self.N, 1)), dcm=dcm, ok=False, info={"status": "fallback", "reason": reason})
 
+    def _schedule_layout(self, sched: np.ndarray, side: str) -> dict:
+        """What a schedule and the stance side decide (cached: a walk has a few of them): the selection of each
+        sample's pivot ``S``, the samples the stance foot carries, the footholds in use, the sample each lands at
+        (``T_sel``), and each foothold's nominal width and lateral bounds (m)."""
+        key = (sched.tobytes(), side)
+        lay = self._layouts.get(key)
+        if lay is not None:
+            return lay
+        c, N, n = self.cfg, self.N, self.n
+        S = np.zeros((2 * N, 2 * n))
+        k = np.arange(N)
+        carried = sched > 0
+        S[k[carried], 2 * (sched[carried] - 1)] = 1.0
+        S[N + k[carried], 2 * (sched[carried] - 1) + 1] = 1.0
+        n_used = int(sched.max())
+        active = (np.arange(n) < n_used).astype(float)
+        T_sel = np.zeros((n, N))
+        other = "right" if side == "left" else "left"
+        widths, lat_lo, lat_hi = np.zeros(n), np.zeros(n), np.zeros(n)
+        for j in range(n):
+            foot_side = other if j % 2 == 0 else side
+            if j < n_used:
+                T_sel[j, max(int(np.argmax(sched == j + 1)) - 1, 0)] = 1.0
+            sign = 1.0 if foot_side == "left" else -1.0
+            widths[j] = sign * c.nominal_width
+            lat_lo[j], lat_hi[j] = (c.min_width, c.max_width) if sign > 0 else (-c.max_width, -c.min_width)
+        lay = {"S": S, "carried": carried, "free": k[~carried], "n_used": n_used, "active": active, "T_sel": T_sel,
+               "widths": widths, "lat_lo": lat_lo, "lat_hi": lat_hi,
+               "S_columns": S.T.reshape(-1), "T_sel_columns": T_sel.T.reshape(-1)}  # column-major, as CasADi's
+        for value in lay.values():
+            if isinstance(value, np.ndarray):
+                value.setflags(write=False)  # shared by every tick with this schedule
+        self._layouts[key] = lay
+        return lay
+
     def _solve(self, s0, p0, side, t_rem, v_ref, lane, f_now, disturbance, reach_shift=0.0, lean_window=None) -> MpcPlan:
         c, lip, N, n, nz = self.cfg, self.lip, self.N, self.n, self.nz
         sched = self.schedule(t_rem)
@@ -402,26 +465,12 @@ class LipMpc:
             inward = -1.0 if last_side == "left" else 1.0
             b = b + np.array([0.0, inward * 2.0 * c.nominal_width / (math.exp(w0 * c.step_time) + 1.0) * math.exp(w0 * tau)])
         v_ref = np.concatenate([v_ref, [lane], b, self.fan_max, [reach_shift]])
-        S = np.zeros((2 * N, 2 * n))
+        lay = self._schedule_layout(sched, side)
+        S, carried, n_used, active, T_sel = lay["S"], lay["carried"], lay["n_used"], lay["active"], lay["T_sel"]
+        widths, lat_lo, lat_hi = lay["widths"], lay["lat_lo"], lay["lat_hi"]
         e0 = np.zeros(2 * N)
-        k = np.arange(N)
-        carried = sched > 0
-        e0[k[~carried]] = p0[0]
-        e0[N + k[~carried]] = p0[1]
-        S[k[carried], 2 * (sched[carried] - 1)] = 1.0
-        S[N + k[carried], 2 * (sched[carried] - 1) + 1] = 1.0
-        n_used = int(sched.max())
-        active = (np.arange(n) < n_used).astype(float)
-        T_sel = np.zeros((n, N))
-        other = "right" if side == "left" else "left"
-        widths, lat_lo, lat_hi = np.zeros(n), np.zeros(n), np.zeros(n)
-        for j in range(n):
-            foot_side = other if j % 2 == 0 else side
-            if j < n_used:
-                T_sel[j, max(int(np.argmax(sched == j + 1)) - 1, 0)] = 1.0
-            sign = 1.0 if foot_side == "left" else -1.0
-            widths[j] = sign * c.nominal_width
-            lat_lo[j], lat_hi[j] = (c.min_width, c.max_width) if sign > 0 else (-c.max_width, -c.min_width)
+        e0[lay["free"]] = p0[0]
+        e0[N + lay["free"]] = p0[1]
         if self._z_prev is not None:
             z_bar = self._z_prev
         else:
@@ -447,28 +496,32 @@ class LipMpc:
         else:
             floor = min(c.min_collective_fraction * lip.mass * lip.g, top, float(self.fan_max.sum()))
             # reachable from the thrust acting now within the rate limit (two fans), else the QP is infeasible
-            reach = float(f_now.sum()) + 0.9 * 2 * c.thrust_rate * (c.control_dt + c.dt * np.arange(N))
+            reach = float(f_now.sum()) + self._rate_reach
             held, held_hi = np.minimum(floor, reach), np.full(N, top)
         lean_lo, lean_hi = np.full(N, -1e3), np.full(N, 1e3)
         if lean_window is not None:  # the present stance foot's samples are what they are: only the footholds' are bounded
             lean_lo[carried], lean_hi[carried] = lean_window
         t0 = time.perf_counter()
-        z, viol, X = self._function(np.concatenate([s0, disturbance]), S, e0, z_bar, v_ref, f_now, T_sel, widths, lat_lo,
-                                    lat_hi, active, held, held_hi, lean_lo, lean_hi)
+        packed = self._params
+        for sl, a in zip(self._param_slices, (s0, disturbance, lay["S_columns"], e0, z_bar, v_ref, f_now,
+                                              lay["T_sel_columns"], widths, lat_lo, lat_hi, active, held, held_hi,
+                                              lean_lo, lean_hi)):
+            packed[sl] = a
+        self._evaluate()
         qp_us = (time.perf_counter() - t0) * 1e6
-        z = np.array(z.nonzeros())
-        viol = float(viol) if np.all(np.isfinite(z)) else math.inf
+        z, viol, X = self._outputs[0].copy(), float(self._outputs[1][0]), self._outputs[2].copy()
+        viol = viol if math.isfinite(float(z.sum())) else math.inf  # a NaN or inf anywhere in z makes the sum one
         ok = viol < 1e-4  # the solution meets every constraint (a failed solve does not)
         info = {"status": "solved" if ok else f"violates its constraints by {viol:.2e}", "qp_us": qp_us,
                 "n_steps": n_used, "violation": viol}
         if not ok:
             return MpcPlan(np.zeros((0, 2)), np.zeros((N, 2)), np.zeros((N, 2)), np.zeros((N, 2)), np.zeros(2), ok=False, info=info)
-        X = np.array(X.nonzeros())
         self._z_prev = z
-        thrust = np.column_stack([z[2 * n:2 * n + N], z[2 * n + N:]])
+        thrust = np.ascontiguousarray(z[2 * n:].reshape(2, N).T)
         dcm = lip.capture_point(s0[:2], s0[2:], *thrust[0])
         return MpcPlan(footholds=z[:2 * n].reshape(n, 2)[:max(n_used, 1)], thrust=thrust,
-                       com=np.column_stack([X[0:N], X[N:2 * N]]), com_velocity=np.column_stack([X[2 * N:3 * N], X[3 * N:]]),
+                       com=np.ascontiguousarray(X[:2 * N].reshape(2, N).T),
+                       com_velocity=np.ascontiguousarray(X[2 * N:].reshape(2, N).T),
                        dcm=dcm, ok=True, info=info)
 
     def reset(self) -> None:
