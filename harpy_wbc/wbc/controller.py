@@ -48,7 +48,8 @@ class FanMonitor:
 
     def update(self, t: float, measured: np.ndarray, command: np.ndarray) -> None:
         """Compare the measurement with the model; advance the model with the command just sent."""
-        measured = [float(x) for x in measured]
+        measured = np.asarray(measured, dtype=float).tolist()
+        command = np.asarray(command, dtype=float).tolist()
         if self._model is None:
             self._model = list(measured)
         model, beta = self._model, self.beta
@@ -59,7 +60,7 @@ class FanMonitor:
                 self.failed[j], self.failure_time[j] = True, t
             if model[j] - measured[j] <= self.resync and not self.failed[j]:
                 model[j] = measured[j]  # healthy: follow the measurement
-            model[j] = beta * model[j] + (1.0 - beta) * float(command[j])
+            model[j] = beta * model[j] + (1.0 - beta) * command[j]
 
 
 @dataclass

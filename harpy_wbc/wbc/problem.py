@@ -324,7 +324,6 @@ class WbcBuilder:
         self.gimbal = th.gimbal_range if self.config.use_gimbal else 0.0
         self.gimbal_step = th.gimbal_rate * self.config.dt  # rad: how far a gimbal turns in one tick
         self._tan_gimbal = math.tan(self.gimbal)
-        self._gimbal_bounds = np.array([[-self.gimbal, self.gimbal]] * 2)
         tau = th.time_constant
         dt = self.config.dt
         # the fans' first-order lag over one tick with a constant command: T_next = beta T_now + (1 - beta) T_cmd.
@@ -838,16 +837,19 @@ class WbcBuilder:
         :data:`GIMBAL_WEDGE_MIN_THRUST` gets that wedge; otherwise the rows are the whole gimbal cone
         ``|t_x| <= tan(gamma) t_z`` (a fan at rest has no direction to keep, and a wedge around a zero thrust leaves
         the solver a degenerate sliver), and the command is still kept within reach (:func:`~harpy_wbc.wbc.solve`)."""
-        G, bounds, gamma = self.G, self._gimbal_bounds, self.gimbal
+        G, gamma = self.G, self.gimbal
+        previous = None if refs.gimbal_prev is None or gamma == 0.0 else np.asarray(refs.gimbal_prev, dtype=float).tolist()
+        magnitudes = np.asarray(mags, dtype=float).tolist()
+        reach = []
         for j in range(2):
-            if refs.gimbal_prev is None or gamma == 0.0:
+            if previous is None:
                 lo, hi = -gamma, gamma
             else:
-                prev = float(refs.gimbal_prev[j])
+                prev = previous[j]
                 prev = min(max(prev, -gamma), gamma) if math.isfinite(prev) else 0.0
                 lo, hi = max(prev - self.gimbal_step, -gamma), min(prev + self.gimbal_step, gamma)
-            bounds[j, 0], bounds[j, 1] = lo, hi
-            wedge = (lo, hi) if (lo, hi) != (-gamma, gamma) and mags[j] >= GIMBAL_WEDGE_MIN_THRUST else None
+            reach.append([lo, hi])
+            wedge = (lo, hi) if (lo, hi) != (-gamma, gamma) and magnitudes[j] >= GIMBAL_WEDGE_MIN_THRUST else None
             if wedge == self._wedge_key[j]:
                 continue  # the rows hold it already (nothing else writes them)
             self._wedge_key[j] = wedge
@@ -858,4 +860,4 @@ class WbcBuilder:
             else:
                 G[r, c], G[r, c + 1] = 1.0, -self._tan_gimbal
                 G[r + 1, c], G[r + 1, c + 1] = -1.0, -self._tan_gimbal
-        return bounds.copy()
+        return np.array(reach)

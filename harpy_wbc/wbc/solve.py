@@ -206,13 +206,13 @@ def _solved(p: WbcProblem, x: np.ndarray, torque, thrust_command, gimbal, status
     commands are kept in the angles the servos reach this tick (``p.gimbal_bounds``): a fan under 1 mN of thrust,
     whose direction the QP leaves free, turns toward 0 as far as it can."""
     L = p.layout
+    thrust = x[L.thrusts].reshape(2, 2)
     if p.gimbal_bounds is not None:
-        thrust = x[L.thrust(0).start:L.thrust(1).stop].reshape(2, 2)
-        gimbal = np.array([min(max(float(g) if tz > 1e-3 else 0.0, lo), hi)
-                           for g, tz, (lo, hi) in zip(gimbal, thrust[:, 1], p.gimbal_bounds)])
-    return WbcSolution(ok=True, status=status, x=x, dv=x[L.dv], forces=x[L.force(0).start:L.force(1).stop].reshape(2, 3),
-                       thrust=x[L.thrust(0).start:L.thrust(1).stop].reshape(2, 2), torque=torque,
-                       thrust_command=thrust_command, gimbal=gimbal, stop_forces=x[L.stop(0):L.stop(1) + 1],
+        (lo0, hi0), (lo1, hi1) = p.gimbal_bounds.tolist()
+        (g0, g1), (tz0, tz1) = np.asarray(gimbal, dtype=float).tolist(), thrust[:, 1].tolist()
+        gimbal = np.array([min(max(g0 if tz0 > 1e-3 else 0.0, lo0), hi0), min(max(g1 if tz1 > 1e-3 else 0.0, lo1), hi1)])
+    return WbcSolution(ok=True, status=status, x=x, dv=x[L.dv], forces=x[L.forces].reshape(2, 3), thrust=thrust,
+                       torque=torque, thrust_command=thrust_command, gimbal=gimbal, stop_forces=x[L.stop(0):L.stop(1) + 1],
                        solve_us=solve_us)
 
 
