@@ -64,7 +64,7 @@ class WbcController:
             the base's pose and twist from the measurement (the simulator's truth).
     """
 
-    drive_mode = "torque"
+    drive_mode = WholeBodyQp.drive_mode
 
     def __init__(self, robot: HarpyModel, reference: Planner, config: WbcConfig | None = None, solver: str = "daqp",
                  governor: Governor | None = None, native: bool | None = None, estimator: Estimator | None = None):
@@ -119,9 +119,9 @@ class WbcController:
         t2 = perf_counter()
         command = self.qp(state, refs, thrust)
         self.fans.update(m.t, state.thrust, command.thrust)
-        solution = self.qp.last_solution
-        self.timing = {"pinocchio": t1 - t0, "references": t2 - t1, **self.qp.timing}
-        self.timing["command"] += perf_counter() - t2 - sum(self.qp.timing.values())
+        solution, qp = self.qp.last_solution, self.qp.timing
+        self.timing = {"pinocchio": t1 - t0, "references": t2 - t1, "build": qp["build"], "solve": qp["solve"],
+                       "command": perf_counter() - t2 - qp["build"] - qp["solve"]}  # the record, the fan monitor
         self.log = {"qp_ok": solution.ok, "planned_forces": solution.forces, "com_ref": refs.com,
                     "thrust_cmd": command.thrust}
         return command

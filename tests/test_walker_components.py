@@ -44,3 +44,18 @@ def test_fans_on_demand_sleep_until_woken_and_count_their_awake_time():
     assert not fans.asleep and refs.max_thrust_fraction is None and np.all(fan_max == 53.0)
     assert fans.awake_time(3.0) == pytest.approx(1.0) and fans.wakes == [(2.0, None)]
     assert not FansOnDemand(False, None, 1.0, 4.0).asleep  # without fans on demand the fans never sleep
+
+
+def test_a_fan_failures_gait_reaches_the_walkers_components():
+    from harpy_wbc.locomotion.walker import Walker, WalkerConfig
+    from harpy_wbc.model.robot import load_harpy
+    from harpy_wbc.wbc.state import RobotState
+
+    robot = load_harpy()
+    walker = Walker(robot, WalkerConfig(on_fan_failure={"observer_time": 0.0, "speed_integral_gain": 0.0,
+                                                        "fans_on_demand": True}))
+    state = RobotState(robot).update(robot.q_neutral, np.zeros(robot.model.nv))
+    walker(0.0, state)  # sets the walker up on its first tick
+    assert walker.observer.time_constant > 0 and walker.speed_integral.gain > 0 and not walker.fan_policy.enabled
+    walker._on_fan_failure((True, False))
+    assert walker.observer.time_constant == 0.0 and walker.speed_integral.gain == 0.0 and walker.fan_policy.enabled

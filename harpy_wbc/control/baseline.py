@@ -36,12 +36,11 @@ from harpy_wbc.estimation.imu_filter import ImuFilter
 from harpy_wbc.gait.schedule import GaitSchedule, walk
 from harpy_wbc.gait.swing import SwingTrajectory
 from harpy_wbc.kinematics.leg import leg_ik
-from harpy_wbc.world.constants import SIDES, side_sign
 from harpy_wbc.kinematics.saturation import JointSaturation
 from harpy_wbc.model.robot import HarpyModel
 from harpy_wbc.reduced.capture_point import ThesisCapturePointLaw, lip_omega
-from harpy_wbc.world.constants import GRAVITY
 from harpy_wbc.types import Command, Measurement
+from harpy_wbc.world.constants import GRAVITY, SIDES, side_sign
 
 CAPTURE_SOURCES = ("imu", "velocity")
 COM_ABOVE_HIP = 0.05  # m: the CoM's height above the hip joints in the standing pose (model figure)

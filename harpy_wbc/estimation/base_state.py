@@ -51,8 +51,7 @@ from scipy.linalg.lapack import dpotrs as _potrs
 
 from harpy_wbc.errors import HarpyError, ParameterError
 from harpy_wbc.model.robot import FOOT_FRAMES, SPRING_JOINTS, HarpyModel
-from harpy_wbc.world.constants import SIDES
-from harpy_wbc.world.constants import GRAVITY
+from harpy_wbc.world.constants import GRAVITY, SIDES
 
 if TYPE_CHECKING:
     from harpy_wbc.types import Measurement

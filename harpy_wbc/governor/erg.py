@@ -36,11 +36,10 @@ import numpy as np
 from scipy.linalg import solve_continuous_lyapunov
 
 from harpy_wbc.errors import ParameterError
-from harpy_wbc.world.constants import SIDES
 from harpy_wbc.model.robot import HarpyModel
 from harpy_wbc.wbc.problem import References, WbcConfig
 from harpy_wbc.wbc.state import RobotState
-from harpy_wbc.world.constants import GRAVITY
+from harpy_wbc.world.constants import GRAVITY, SIDES
 
 
 

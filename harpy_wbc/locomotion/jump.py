@@ -6,7 +6,7 @@ support with both feet down, passes ``takeoff_x``; then:
 * **Spin-up** (at most ``spinup_time``): both feet stay down and the CoM is held while the fans' thrust
   reference ramps to ``lift_off_ratio`` times the weight; the legs unload as the fans take over. The
   fans' 0.1 s lag is why this is a phase of its own: asking the legs and the lagging fans for a fast
-  rise at once gave one tick of push and no rise (session 2).
+  rise at once gives one tick of push and no rise.
 * **Flight** (``flight_time``), once the fans carry the weight: the feet's contacts are released and
   the CoM follows Bezier curves, height :math:`[z_0, z_0, z_0 + H \times 4, z_0, z_0]` (7th order, a flat
   top at :math:`\tfrac{7}{8} H` above the start, zero vertical velocity and acceleration at both ends)
@@ -34,11 +34,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from harpy_wbc.gait.bezier import BezierCurve
-from harpy_wbc.world.constants import SIDES
 from harpy_wbc.locomotion.walker import Walker, WalkerConfig
 from harpy_wbc.wbc.problem import References
 from harpy_wbc.wbc.state import RobotState
-from harpy_wbc.world.constants import GRAVITY
+from harpy_wbc.world.constants import GRAVITY, SIDES
 
 DESCENT_SPEED = 0.25  # m/s
 FLIGHT_KP, FLIGHT_KD = 2.0, 3.5  # 1/s^2, 1/s: the flight's horizontal CoM correction, through the body's pitch

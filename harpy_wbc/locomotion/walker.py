@@ -37,7 +37,7 @@ Each tick :class:`Walker` turns the measured state into :class:`~harpy_wbc.wbc.p
 * **A heading that gives way** (``heading_follow``, the legs-first reaction to a fan failure): with no fan to turn
   the body, its yaw is held only through the short double supports (below), and it swings 20-60 deg off in the
   falls measured. At each touchdown the heading then moves ``heading_follow`` of the way to the torso's yaw, so the
-  footholds are planned where the hips can reach them: when it was chosen (session 10, the controller of then) 0.5
+  footholds are planned where the hips can reach them: when it was chosen (with the controller of then) 0.5
   survived 188 of 210 failure cases on the legs, against 176 holding the heading and 179 following the yaw all the way
   (the reaction as a whole now survives 293 of 294: ``docs/scenarios/thruster-failure.md``).
 * **Yaw without fans** (``yaw_rate_gain``). The centroidal yaw momentum changes by
@@ -124,13 +124,12 @@ from harpy_wbc.gait.swing import SwingTrajectory
 from harpy_wbc.locomotion.fan_policy import FansOnDemand
 from harpy_wbc.locomotion.observer import DisturbanceObserver, SpeedIntegral
 from harpy_wbc.locomotion.slope_push import PUSH_COLLECTIVE_MARGIN, SlopePush, push_angle
-from harpy_wbc.world.constants import SIDES
 from harpy_wbc.model.robot import HarpyModel
 from harpy_wbc.mpc.lip_mpc import LipMpc, MpcConfig, MpcPlan
 from harpy_wbc.reduced.lip import ThrusterLip
 from harpy_wbc.wbc.problem import References
 from harpy_wbc.wbc.state import RobotState
-from harpy_wbc.world.constants import GRAVITY
+from harpy_wbc.world.constants import GRAVITY, SIDES
 
 if TYPE_CHECKING:
     from harpy_wbc.world.terrain import Terrain
@@ -302,6 +301,7 @@ class Walker:
         self.observer = DisturbanceObserver(c.observer_time, c.observer_impulse)
         self.speed_integral = SpeedIntegral(c.speed_integral_gain, c.max_speed_bias, c.speed_bias_fraction,
                                             SPEED_BIAS_FLOOR)
+        self.fan_policy = FansOnDemand(c.fans_on_demand, c.fans_sleep_after, c.fans_sleep_ramp, robot.mass)
         self._last_t: float | None = None
         self._stand_com: np.ndarray | None = None
         self.steps = 0
@@ -311,12 +311,20 @@ class Walker:
         self._failure_thrust: float | None = None  # the fans' thrust then (N), where the other fan's ramp starts
         self.speed_command = 0.0  # m/s along the heading: ``speed``, followed at ``speed_rate`` (from 0 at the start)
         self.roll = 0.0  # rad, the torso's roll reference of the last tick (``roll_gain``; heading frame)
-        self.fan_policy = FansOnDemand(c.fans_on_demand, c.fans_sleep_after, c.fans_sleep_ramp, robot.mass)
         self._failure_roll = 0.0  # rad, ... when the fan failure was found (eased back to level from there)
         self.touchdowns: list[dict] = []  # per touchdown: time, side, planned and actual foot position (m)
         self.liftoffs: list[tuple[float, str]] = []  # per lift-off: time (s), side
         self.late_touchdowns = 0
         self.log: dict = {}
+
+    def _configure_components(self) -> None:
+        """Hand the config's fields to the components, keeping their state (a fan failure's gait may change them)."""
+        c = self.cfg
+        self.observer.time_constant, self.observer.impulse = c.observer_time, c.observer_impulse
+        integral = self.speed_integral
+        integral.gain, integral.max_bias, integral.fraction = c.speed_integral_gain, c.max_speed_bias, c.speed_bias_fraction
+        fans = self.fan_policy
+        fans.enabled, fans.sleep_after, fans.sleep_ramp = c.fans_on_demand, c.fans_sleep_after, c.fans_sleep_ramp
 
     @property
     def disturbance(self) -> np.ndarray:
@@ -426,6 +434,7 @@ class Walker:
         if c.on_fan_failure:
             for name, value in c.on_fan_failure.items():
                 setattr(c, name, value)
+            self._configure_components()
             self.mpc_config.step_time = c.swing_time + c.double_support_time
             self._set_step_width(c.step_width if c.step_width is not None else self.mpc_config.nominal_width)
             fan_max = self.mpc.fan_max.copy()
@@ -798,11 +807,12 @@ class Walker:
 
     def _fans_on_demand_refs(self, t: float, state: RobotState, refs: References) -> None:
         """Fans on demand, each walking tick (:class:`~harpy_wbc.locomotion.fan_policy.FansOnDemand`)."""
-        error = None
-        if self.cfg.fans_sleep_after is not None:
+        error, thrust = None, 0.0
+        if self.fan_policy.sleep_after is not None:  # what only the sleep reads
             error = self._to_heading(state.com_velocity[:2]) - np.array([self.speed_command, 0.0])
-        self.fan_policy.update(t, error, float(np.sum(state.thrust)) if self.fan_policy.sleep_after is not None else 0.0,
-                               self._failure_time is not None, refs, self.mpc.fan_max, self.lip.max_thrust)
+            thrust = float(np.sum(state.thrust))
+        self.fan_policy.update(t, error, thrust, self._failure_time is not None, refs, self.mpc.fan_max,
+                               self.lip.max_thrust)
 
     def _set_heading(self, heading: float) -> None:
         """The walk's heading (rad, world yaw): its frame and the torso's level reference."""

@@ -183,16 +183,8 @@ class LipMpc:
         for i, out in enumerate(self._outputs):
             self._buffer.set_res(i, memoryview(out))
         self._layouts: dict = {}  # (schedule, stance side) -> what they decide (_schedule_layout)
-        # the packed parameters' pieces, in the function's order: x0 and the disturbance, S, e0, z_bar, v_ref, f_now,
-        # T_sel, widths, lat_lo, lat_hi, active, held, held_hi, lean_lo, lean_hi
-        N, n = self.N, self.n
-        sizes = (4, 2, 4 * N * n, 2 * N, self.nz, 8, 2, n * N, n, n, n, n, N, N, N, N)
-        bounds = np.cumsum((0,) + sizes)
-        self._param_slices = [slice(int(a), int(b)) for a, b in zip(bounds[:-1], bounds[1:])]
-        if bounds[-1] != self._params.size:
-            raise RuntimeError(f"the MPC's parameters pack into {bounds[-1]} numbers, its function takes {self._params.size}")
         # the thrust the fans can reach at each sample from the thrust acting now, both fans (N, without it)
-        self._rate_reach = 0.9 * 2 * c.thrust_rate * (c.control_dt + c.dt * np.arange(N))
+        self._rate_reach = 0.9 * 2 * c.thrust_rate * (c.control_dt + c.dt * np.arange(self.N))
         self._z_prev: np.ndarray | None = None
         self.fan_max = np.full(2, lip.max_thrust)  # N per fan [left, right]: 0 for a fan known to have failed
         self.failures = 0
@@ -343,9 +335,10 @@ class LipMpc:
         # one flat input vector (the parameters column-major, in order): converting 15 numpy arrays into CasADi's
         # matrices at each call cost more than the solve (about 500 us); one vector converts in a few
         flat = MX.sym("params", sum(p.numel() for p in params))
-        parts, offset = [], 0
+        parts, offset, self._param_slices = [], 0, []  # each parameter's place in the packed vector
         for p in params:
             parts.append(ca.reshape(flat[offset:offset + p.numel()], p.size1(), p.size2()))
+            self._param_slices.append(slice(offset, offset + p.numel()))
             offset += p.numel()
         tick = ca.Function("lip_mpc_tick", params, [z, viol, X])
         return ca.Function("lip_mpc_tick_flat", [flat], tick.call(parts))
@@ -438,8 +431,8 @@ class LipMpc:
             sign = 1.0 if foot_side == "left" else -1.0
             widths[j] = sign * c.nominal_width
             lat_lo[j], lat_hi[j] = (c.min_width, c.max_width) if sign > 0 else (-c.max_width, -c.min_width)
-        lay = {"S": S, "carried": carried, "free": k[~carried], "n_used": n_used, "active": active, "T_sel": T_sel,
-               "widths": widths, "lat_lo": lat_lo, "lat_hi": lat_hi,
+        lay = {"carried": carried, "free": k[~carried], "n_used": n_used, "active": active, "widths": widths,
+               "lat_lo": lat_lo, "lat_hi": lat_hi,
                "S_columns": S.T.reshape(-1), "T_sel_columns": T_sel.T.reshape(-1)}  # column-major, as CasADi's
         for value in lay.values():
             if isinstance(value, np.ndarray):
@@ -466,7 +459,7 @@ class LipMpc:
             b = b + np.array([0.0, inward * 2.0 * c.nominal_width / (math.exp(w0 * c.step_time) + 1.0) * math.exp(w0 * tau)])
         v_ref = np.concatenate([v_ref, [lane], b, self.fan_max, [reach_shift]])
         lay = self._schedule_layout(sched, side)
-        S, carried, n_used, active, T_sel = lay["S"], lay["carried"], lay["n_used"], lay["active"], lay["T_sel"]
+        carried, n_used, active = lay["carried"], lay["n_used"], lay["active"]
         widths, lat_lo, lat_hi = lay["widths"], lay["lat_lo"], lay["lat_hi"]
         e0 = np.zeros(2 * N)
         e0[lay["free"]] = p0[0]
@@ -503,13 +496,14 @@ class LipMpc:
             lean_lo[carried], lean_hi[carried] = lean_window
         t0 = time.perf_counter()
         packed = self._params
-        for sl, a in zip(self._param_slices, (s0, disturbance, lay["S_columns"], e0, z_bar, v_ref, f_now,
-                                              lay["T_sel_columns"], widths, lat_lo, lat_hi, active, held, held_hi,
-                                              lean_lo, lean_hi)):
-            packed[sl] = a
+        x0 = self._param_slices[0]
+        packed[x0.start:x0.start + 4], packed[x0.start + 4:x0.stop] = s0, disturbance
+        for sl, a in zip(self._param_slices[1:], (lay["S_columns"], e0, z_bar, v_ref, f_now, lay["T_sel_columns"], widths,
+                                                  lat_lo, lat_hi, active, held, held_hi, lean_lo, lean_hi)):
+            packed[sl] = a  # column-major, as CasADi stores a matrix
         self._evaluate()
         qp_us = (time.perf_counter() - t0) * 1e6
-        z, viol, X = self._outputs[0].copy(), float(self._outputs[1][0]), self._outputs[2].copy()
+        z, viol, X = self._outputs[0].copy(), float(self._outputs[1][0]), self._outputs[2]  # (com, com_velocity copy X)
         viol = viol if math.isfinite(float(z.sum())) else math.inf  # a NaN or inf anywhere in z makes the sum one
         ok = viol < 1e-4  # the solution meets every constraint (a failed solve does not)
         info = {"status": "solved" if ok else f"violates its constraints by {viol:.2e}", "qp_us": qp_us,

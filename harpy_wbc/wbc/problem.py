@@ -47,10 +47,10 @@ import pinocchio as pin
 
 from harpy_wbc import native as native_tick
 from harpy_wbc.errors import ParameterError, UnknownNameError, is_nonnegative_number
-from harpy_wbc.world.constants import SIDES
 from harpy_wbc.model.robot import ACTUATED_JOINTS, SPRING_JOINTS, HarpyModel
 from harpy_wbc.wbc.state import RobotState
-from harpy_wbc.world.constants import GRAVITY
+from harpy_wbc.wbc.task import Task
+from harpy_wbc.world.constants import GRAVITY, SIDES
 
 SPRING_STOP_TOLERANCE = 1e-3  # m
 
@@ -339,7 +339,7 @@ class WbcBuilder:
         self._chord_cos = np.array([math.cos(half) for _, half in self.chords])
         self._chord_min = float(self._chord_cos.min())
         self._thrust_idx = np.arange(self.n)[self.layout.thrusts]
-        self._force_idx = np.concatenate([np.arange(self.n)[self.layout.force(i)] for i in range(2)])
+        self._force_idx = np.arange(self.n)[self.layout.forces]
         # fixed sizes, allocated once: G = [A; C] and its bounds, so a dense solver gets one matrix
         self.n_eq = len(self.unact_v)  # the floating base's and the springs' rows of the dynamics: equalities
         self.n_in = 6 + 2 * 5 + 2 * (2 + len(self.chords) + 1) + 2 + 1
@@ -768,8 +768,6 @@ class WbcBuilder:
 
     def add_task(self, task) -> None:
         """Add a :class:`~harpy_wbc.wbc.task.Task` (its rows join the cost from the next build)."""
-        from harpy_wbc.wbc.task import Task
-
         if not isinstance(task, Task):
             raise ParameterError(f"a task needs a name, a weight and rows(state, refs, layout); got {task!r}")
         if not isinstance(task.name, str) or not task.name:
