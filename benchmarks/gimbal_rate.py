@@ -13,7 +13,7 @@ and 99th percentile, largest; rad/s) and the share of ticks at the servo's rate.
 the servo's rate; the walking scenarios read the true state, so a run repeats to the digit and there is no seed to vary) runs with the plant's and the QP's servo rate set to each value, and prints the
 successes per group (success as each scenario defines it, from MuJoCo's state).
 
-Measured (session 14), the servo at 30 rad/s: the commands move at the servo's rate in 10-19 % of the ticks (walking
+Measured with the servo at 30 rad/s: the commands move at the servo's rate in 10-19 % of the ticks (walking
 at 0.5 m/s the most; the differential tilt, which turns the body in yaw, does most of it), median 2-8 rad/s. Before
 the servo was modelled the same commands slewed at a median of 3-6 rad/s and a 99th percentile of 130-150 rad/s (up to
 390 rad/s): the QP swung the gimbals across their range from tick to tick. The edge set's successes by rate are in

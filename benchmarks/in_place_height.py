@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""The legs alone stepping in place unpushed: how the body rides its ankle springs, per swing time (session 16).
+"""The legs alone stepping in place unpushed: how the body rides its ankle springs, per swing time.
 
     .venv/bin/python benchmarks/in_place_height.py [--swings 0.18,0.2,0.21,0.22] [--duration 8]
 

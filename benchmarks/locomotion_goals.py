@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""The locomotion scenarios' goal figures (issue 6), measured in MuJoCo: prints a table, writes JSON.
+"""The locomotion scenarios' goal figures, measured in MuJoCo: prints a table, writes JSON.
 
     .venv/bin/python benchmarks/locomotion_goals.py [--quick] [--json out/locomotion_goals.json]
         [--set estimator=on] [--seed N]

@@ -1,22 +1,22 @@
 #!/usr/bin/env python3
-"""Push recovery, fans and legs against legs alone, over directions and gait phases (issue 6's push ratio).
+"""Push recovery, fans and legs against legs alone, over directions and gait phases (the push ratio).
 
     .venv/bin/python benchmarks/push_ratio.py --deterministic   # 288 runs of 7-9 s, about 6 min on 2 cores
 
 For each impulse, the share of (direction, push time) cases recovered, with the fans and with the legs
 alone; then the largest impulse recovered in every case and in most cases (at least 3 of 4), and their ratio.
 The cases are 8 directions (every 45 deg) x 4 push times spread over 1.65 s (3.0, 3.55, 4.1, 4.65 s): pushes
-within one step of each other share the gait's state at the push, and a gait change then moved them all together
-(session 16: 0, 17, 31 of 32 for swings of 0.16, 0.18, 0.2 s at 3.0-3.225 s); sessions 4-15 used
+within one step of each other share the gait's state at the push, and a gait change then moves them all together
+(0, 17, 31 of 32 for swings of 0.16, 0.18, 0.2 s at 3.0-3.225 s). The older, smaller set is
 ``--directions 0,90,180,-90 --times 3.0,3.15`` (8 cases).
 
 ``--fans-on-demand`` runs the fans' side on the legs' gait with the fans idle until the push (the push's
 ``fans_on_demand`` key). ``--speed 0.5`` pushes a walk at 0.5 m/s instead of stepping in place (recovered: back within
 0.3 m/s of the walk's velocity); ``--fans-sleep-after 1`` lets the woken fans sleep again; ``--deterministic`` keeps
 the machine's load out of the counts (without it an MPC solve past its 10 ms budget falls back, and 32-case counts
-moved by 2-4 with two runs sharing the cores). ``--legs-yaw-rate-gain 3`` runs the legs alone with the yaw-rate law of the fan-failure reactions (session 7),
+moved by 2-4 with two runs sharing the cores). ``--legs-yaw-rate-gain 3`` runs the legs alone with the yaw-rate law of the fan-failure reactions,
 ``--legs-gait swing_time=0.2`` (repeatable; ``mpc.dt=0.05``: a field of the walker's MPC) changes their gait (in
-place since session 16 also the fans' gait: both sides step on ``LEGS_ONLY_GAIT``; walking, only the fields the
+place also the fans' gait: both sides step on ``LEGS_ONLY_GAIT``; walking, only the fields the
 walking timing does not set), and
 ``--directions``, ``--times``, ``--legs-only``, ``--fans-only`` widen or narrow the set: the docs' 64-case comparison is the 1 and 2 N s rows
 of ``--legs-only --directions -135,-90,-45,0,45,90,135,180 --times 3.0,3.075,3.15,3.225``, each gain.

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Closed-loop realtime factor of each locomotion scenario, one run at a time (issue 6: at least 1, aim 3).
+"""Closed-loop realtime factor of each locomotion scenario, one run at a time (goal: at least 1, aim 3).
 
     .venv/bin/python benchmarks/realtime_factor.py          # 6 scenarios x 3 runs of 6 s, about 1 min
     .venv/bin/python benchmarks/realtime_factor.py --set estimator=on   # the controller on the estimated state

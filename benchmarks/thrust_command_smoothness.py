@@ -10,7 +10,7 @@ share of ticks with a fan commanded at 0 or at 53 N while it makes 1-52 N (slewi
 of ticks whose command change reverses the last one's by more than 5 N both ways (a tick-to-tick chatter), and the
 success metric.
 
-Measured (session 5): walking, 9.3 N rms and 10 % of the ticks at a bound, mostly spin-downs at the lag's rate
+Measured walking: 9.3 N rms and 10 % of the ticks at a bound, mostly spin-downs at the lag's rate
 (command 0) after the MPC's thrust plan steps down; the thrust itself moves smoothly. A command-rate cost in the QP
 (``((u.t - T_hold) / (1 - beta))^2``, tried at weights 1e-4 to 1e-2) took the rms to 7.7 N at most and was not kept.
 """

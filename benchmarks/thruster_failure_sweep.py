@@ -8,8 +8,8 @@ and, standing, whether and when it stood first); then, per reaction, how many ru
 2 cm or more within one contact (``max_foot_slip_m``), and the largest.
 
 The docs' figures (docs/scenarios/thruster-failure.md) come from four sets of times, each both fans and both
-reactions: ``--times`` the grid plus 2.125-5.375 s every 0.25 s (A, session 5's), 2.0625-5.3125 s and 2.1875-5.4375 s
-(B and C, session 6's), 2.03125-5.28125 s (D, session 7's held-out set), 2.09375-5.34375 s (E, session 8's), e.g. ``--times $(python3 -c "print(','.join(str(2.0625 + 0.25 * k) for k in range(14)))")``.
+reactions: ``--times`` the grid plus 2.125-5.375 s every 0.25 s (A), 2.0625-5.3125 s and 2.1875-5.4375 s
+(B and C), 2.03125-5.28125 s (D, a held-out set), 2.09375-5.34375 s (E), e.g. ``--times $(python3 -c "print(','.join(str(2.0625 + 0.25 * k) for k in range(14)))")``.
 Two runs at a time on 2 cores: an MPC solve over its budget can change a case at the edge, so a re-run may differ
 by a cell or two.
 """

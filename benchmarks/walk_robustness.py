@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""How robust the walk is to random pushes, for a few fan shares (issue 6: prefer the legs, but not at any price).
+"""How robust the walk is to random pushes, for a few fan shares (prefer the legs, but not at any price).
 
     .venv/bin/python benchmarks/walk_robustness.py                 # 2 shares x 8 trials of 20 s, about 1.5 min
 

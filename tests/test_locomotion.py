@@ -103,7 +103,7 @@ def test_walker_rejects_a_roll_out_of_range():
 
 @pytest.mark.parametrize("roll_gain", [0.3, 0.0])
 def test_with_the_fans_a_sideways_push_is_caught_by_rolling_the_thrust(roll_gain):
-    """A 3 N s push to the left while stepping in place, which the fans could not help with before session 11 (their
+    """A 3 N s push to the left while stepping in place, which the fans cannot help with without the torso's roll (their
     gimbals only pitch): the torso now rolls against the lateral velocity and tilts the thrust with it (MuJoCo's
     state: recovered, no command over its limits, and in the half second after the push the torso rolled more than
     5 deg the way that tilts the thrust to the right). With ``roll_gain`` 0 the same push is not recovered."""
@@ -197,7 +197,7 @@ def test_fan_monitor_finds_a_dead_fan_and_spares_a_healthy_one():
 
 def test_fan_monitor_finds_a_fan_that_died_at_rest_when_it_is_commanded_up():
     """A fan dead at 0 N and then commanded to 53 N falls short of its lag model by only (1 - beta) 53 = 1.06 N a tick:
-    re-synchronised to the measurement each tick, the model never got 2 N ahead (missed before session 9)."""
+    re-synchronised to the measurement each tick, the model never got 2 N ahead (and the failure was missed)."""
     beta = np.exp(-0.002 / 0.1)
     monitor = FanMonitor(beta)
     for k in range(100):  # both fans idle at 0 N until tick 50, then commanded to full; the left makes nothing
@@ -332,7 +332,7 @@ def test_walker_speeds_up_at_its_speed_rate():
 def test_after_a_fan_failure_the_torsos_roll_eases_back_to_level():
     """The torso's roll against the lateral velocity (``roll_gain``) stops at a fan failure: from the failure found on,
     its reference eases linearly back to level over ``roll_release_time`` (0.3 s) instead of snapping back (read from
-    the walker tick by tick), and the robot stands (MuJoCo's state). With instant gimbals (before session 14) this
+    the walker tick by tick), and the robot stands (MuJoCo's state). With instant gimbals this
     failure (left fan at 2.125 s, 0.5 m/s) never stood when the roll snapped back; on the servo-driven gimbals no
     failure of the sweep's 28 at 0.5 m/s falls either way, so the ease is tested as the law it is."""
     params = {"fail": "left", "fail_time": 2.125, "speed": 0.5}
@@ -354,7 +354,7 @@ def test_after_a_fan_failure_the_torsos_roll_eases_back_to_level():
 def test_standing_on_one_fan_its_lift_is_capped_so_the_springs_keep_up():
     """Standing on one fan, the survivor lifts at most :data:`~harpy_wbc.locomotion.walker.HALT_MAX_LIFT_FRACTION`
     (0.25) of the weight: its roll torque then asks the feet's centre of pressure no further than the ankle springs
-    move the load. With instant gimbals (before session 14) this failure (left fan at 2.5625 s, stepping in place)
+    move the load. With instant gimbals this failure (left fan at 2.5625 s, stepping in place)
     tipped over with a cap of 0.3; on the servo-driven gimbals none of the sweep's 28 at 0 m/s falls with either cap,
     so the cap is tested on MuJoCo's thrust while the robot stands."""
     import harpy_wbc.locomotion.walker as walker_module
@@ -515,7 +515,7 @@ def test_a_dead_fan_is_found_within_tens_of_milliseconds():
 
 def test_the_default_thruster_failure_is_found_and_survived():
     """The left fan stops at 3 s while walking: the failure is found from the measured thrust within 50 ms, the robot
-    stands and is up at the end of the scenario's 10 s (MuJoCo's state). This run fell at 6.3 s in session 6; standing,
+    stands and is up at the end of the scenario's 10 s (MuJoCo's state). This run fell at 6.3 s with an earlier controller; standing,
     about one failure case in twenty still falls (docs/scenarios/thruster-failure.md)."""
     m = scenarios.run("thruster-failure", {}, duration=10.0).metrics
     assert m["limit_violations"] == 0
@@ -525,7 +525,7 @@ def test_the_default_thruster_failure_is_found_and_survived():
 
 @pytest.mark.parametrize("fan, fail_time", [("left", 3.5), ("right", 2.0)])
 def test_one_fan_stands_the_robot_on_a_line_of_feet(fan, fail_time):
-    """Two failure times that fell before the standing law (session 4): the robot stops, stands on its two feet and
+    """Two failure times that fell before the standing law: the robot stops, stands on its two feet and
     the surviving fan's gimbal holds the sagittal plane (MuJoCo's state: no fall 5 s after the failure; the
     surviving fan lifts and has tilted, the failed one gives nothing; in the last second the robot stands still)."""
     m, log = (lambda r: (r.metrics, r.log))(scenarios.run("thruster-failure", {"fail": fan, "fail_time": fail_time},
@@ -543,7 +543,7 @@ def test_one_fan_stands_the_robot_on_a_line_of_feet(fan, fail_time):
 
 @pytest.mark.parametrize("fail_time", [3.3125, 2.78125])
 def test_standing_on_one_fan_the_springs_move_the_load_where_the_stand_plans_it(fail_time):
-    """Two failures that fell 1.6-1.9 s after standing before session 8: the robot stood moving toward its far foot, the
+    """Two failures that fell 1.6-1.9 s after standing with an earlier stand: the robot stood moving toward its far foot, the
     feet's loads (their ankle springs') followed the planned centre of pressure in 220 ms, and the CoM came to rest over
     that foot, where the survivor cannot lift. With the stand's spring loads (MuJoCo's state: no fall, the CoM at rest
     at least 6 cm inside both feet in the last second, the survivor lifting)."""
@@ -575,7 +575,7 @@ def test_the_hips_reach_is_the_foots_offset_on_the_adduction_stop():
 
 @pytest.mark.parametrize("fail_time", [4.0625, 4.8125])
 def test_stepping_toward_a_stand_the_foot_lands_out_past_the_lateral_capture_point(fail_time):
-    """Two failures (left fan) that never stood before session 9 and fell 1.0-1.1 s after: the fan gait's last foothold
+    """Two failures (left fan) that did not stand with an earlier stand and fell 1.0-1.1 s after: the fan gait's last foothold
     left the CoM 14 cm inside its stance foot, the lateral capture point ran out, and the walk in place the MPC plans
     put each next foot inside it. The step toward a stand now lands past it, and the stand keeps the CoM the hips'
     reach inside each foot (MuJoCo's state: no fall, it stands, the hips stay off their adduction stops and the CoM
@@ -598,7 +598,7 @@ def test_stepping_toward_a_stand_the_foot_lands_out_past_the_lateral_capture_poi
 @pytest.mark.parametrize("fan, fail_time", [("left", 4.875), ("right", 4.625)])
 def test_when_the_capture_point_runs_out_the_step_toward_a_stand_reaches_wide(fan, fail_time):
     """Two failures stepping in place (0 m/s) that never stand with the step toward a stand moved out at most 0.4 m
-    from its stance foot (session 11, with the torso's roll): the lateral capture point runs toward the failed fan's
+    from its stance foot (with the torso's roll): the lateral capture point runs toward the failed fan's
     side past the foot. Moved out up to :data:`~harpy_wbc.locomotion.walker.HALT_STEP_REACH` (0.5 m), it lands past
     it (MuJoCo's state: no fall, it stands, and in a double support after the failure the feet were more than
     0.42 m apart sideways)."""
@@ -614,7 +614,7 @@ def test_when_the_capture_point_runs_out_the_step_toward_a_stand_reaches_wide(fa
 
 @pytest.mark.parametrize("fail_time", [3.0, 3.5])
 def test_after_a_fan_failure_the_survivors_gimbal_does_not_push_the_body(fail_time):
-    """Two failure times that fell before (session 6): one fan left, the QP used to tilt its gimbal to its stop
+    """Two failure times that fell with an earlier allocation: one fan left, the QP used to tilt its gimbal to its stop
     (5-5.5 N forward), the body lunged at 1.1-1.2 m/s and fell. Stepping on, the survivor's horizontal thrust now only
     decays (MuJoCo's state: it never exceeds its value when the failure is found, the CoM stays under 0.6 m/s
     forward, no fall 5 s after the failure)."""
@@ -630,7 +630,7 @@ def test_after_a_fan_failure_the_survivors_gimbal_does_not_push_the_body(fail_ti
 
 @pytest.mark.parametrize("fan, fail_time, duration", [("right", 3.125, 9.0), ("left", 2.5, 7.5)])
 def test_on_the_legs_alone_after_a_fan_failure_the_robot_walks_on(fan, fail_time, duration):
-    """Two failure times that fell before the yaw-rate law of the legs-only gait (session 7; 2.4 and 5.1 s after the
+    """Two failure times that fell before the yaw-rate law of the legs-only gait (2.4 and 5.1 s after the
     failure): the survivor winds down and the robot walks on at half speed on its legs (MuJoCo's state: no fall, the
     fans give nothing from 1 s after the failure, more than 0.4 m walked from 1 s after the failure on (3.5 s at the
     commanded 0.15 m/s would be 0.52 m; measured 0.48 m at 2.5 s, 0.57 m before the roll eased back at the failure),
@@ -645,7 +645,7 @@ def test_on_the_legs_alone_after_a_fan_failure_the_robot_walks_on(fan, fail_time
 
 
 def test_on_the_legs_after_a_fan_failure_the_feet_lift_less_loaded(monkeypatch):
-    """The left fan at 3.5 s, on the legs (fell 1.0 s after the failure in session 10): in the legs-only gait's 0.03 s
+    """The left fan at 3.5 s, on the legs (fell 1.0 s after the failure with 0.03 s double supports): in the legs-only gait's 0.03 s
     double supports the leaving foot's load cannot move through its ankle spring, and it lifts loaded and is dragged.
     The reaction's 0.05 s double supports (MuJoCo's state: no fall, and the median load on a foot as it lifts, after
     the survivor has wound down, under 0.6 of what it is with 0.03 s; measured 11 N against 25 N)."""

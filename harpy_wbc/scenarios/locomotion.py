@@ -113,7 +113,7 @@ def _late(log, seconds: float):
 
 # ------------------------------------------------------------------------------------------------- walk
 WALK_LOWERING_PER_SPEED = 0.08  # m of CoM height per m/s above 0.5 m/s
-# the fans' share of the weight the walk may plan (20 s walks, session 5): 0.3 walks 0-1.0 m/s with 14-26 % less thrust
+# the fans' share of the weight the walk may plan (measured on 20 s walks): 0.3 walks 0-1.0 m/s with 14-26 % less thrust
 # energy than 0.4; 0.2 walks 0-0.8 m/s but the base bobs 8 cm; 0.1 fell at 0.6 m/s after 15.7 s. At speed the feet need
 # more: at 1.0 m/s, 0.2 slid them 29 mm and 0.3 19 mm. So the share is at least 0.2 + (v - 0.7 m/s) / 3 (0.3 at 1.0 m/s)
 WALK_SHARE_BASE, WALK_SHARE_PER_SPEED, WALK_SHARE_FROM_SPEED, WALK_SHARE_MAX = 0.2, 1.0 / 3.0, 0.7, 0.4
@@ -197,8 +197,8 @@ def _legs_first(name: str, params: dict) -> dict:
     ``fans_sleep_after_s`` and ``speed``: :func:`legs_gait` for the legs alone, the fans on demand, and any gait stepping
     in place; none with the fans lifting while walking; a combination that cannot run is refused by name.
 
-    Stepping in place the fans lift on the legs' gait as well (session 16): over 32 pushes spread over 3.0-4.65 s they
-    recovered 3 and 4 N s in 30 and 27 cases, against 25 and 14 on the fans' walking gait (0.25 s swings, 0.05 s
+    Stepping in place the fans lift on the legs' gait as well: over 32 pushes spread over 3.0-4.65 s they
+    recover 3 and 4 N s in 30 and 27 cases, against 25 and 14 on the fans' walking gait (0.25 s swings, 0.05 s
     double supports), and the push ratio then compares runs that differ only by the fans. The price: in the recovered
     3-4 N s pushes the feet slide more (median 18-20 mm against 9-12; docs/scenarios/push.md)."""
     if params["fans_sleep_after_s"] > 0 and not params["fans_on_demand"]:

@@ -312,8 +312,8 @@ class HarpyPlant:
         mujoco.mju_mat2Quat(quat, rot.reshape(-1))
         q[3:7] = [quat[1], quat[2], quat[3], quat[0]]
         # [angular, linear] of the base in its own frame, at the frame's origin as Pinocchio's free flyer has it: mjOBJ_XBODY.
-        # (mjOBJ_BODY is centred at the body's centre of mass, 7 cm above the origin: until session 15 the measured
-        # base velocity was off by w x 0.07 m, 0.058 m/s pitching at 0.8 rad/s in a jump's flight)
+        # (mjOBJ_BODY is centred at the body's centre of mass, 7 cm above the origin: read there, the
+        # base velocity would be off by w x 0.07 m, 0.058 m/s pitching at 0.8 rad/s in a jump's flight)
         vel6 = np.zeros(6)
         mujoco.mj_objectVelocity(self.model, d, mujoco.mjtObj.mjOBJ_XBODY, self._base_id, vel6, 1)
         v[0:3] = vel6[3:6]
