@@ -3,21 +3,25 @@
 * ``harpy-wbc info [--json FILE|-]``: the robot's figures.
 * ``harpy-wbc list [-v]``: the scenarios, one a line; ``-v`` adds each one's keys with defaults and ranges.
 * ``harpy-wbc run NAME [--set KEY=VALUE ...] [--duration S] [--seed N] [--json FILE|-] [--html FILE]
-  [--plots DIR] [--quiet]``: run a scenario in closed loop; ``--json -`` prints the metrics JSON as the
-  last line of stdout.
+  [--plots DIR] [--log FILE.npz|.parquet|.rrd] [--check] [--quiet]``: run a scenario in closed loop;
+  ``--json -`` prints the metrics JSON as the last line of stdout.
 
-Bad input (unknown scenario or key, unparsable or out-of-range value, malformed URDF) exits 2 with a
-message naming it, never a traceback.
+Exit codes: 0 done; 1 a scenario failed under ``--check``; 2 bad input (unknown scenario or key, a value out
+of range, an event after the run's end, an output path that cannot be written, a malformed URDF), with one
+line naming it; 130 interrupted (Ctrl-C). Output paths are checked before the run; each output is written
+under a temporary name and renamed once all are written, so a failure leaves none half-written.
 """
 
 from __future__ import annotations
 
 import argparse
-import contextlib
-import io
 import json
+import os
+import shutil
 import sys
+from pathlib import Path
 
+from harpy_wbc import __version__
 from harpy_wbc.errors import HarpyError, ParameterError
 
 
@@ -27,6 +31,60 @@ def _write_json(obj: dict, target: str) -> None:
     else:
         with open(target, "w") as fh:
             fh.write(json.dumps(obj, indent=2) + "\n")
+
+
+class Outputs:
+    """A run's output files: checked before the run, written under temporary names, renamed together at the end.
+
+    ``add(option, path, is_dir)`` checks a target (a name given, its directory writable) and returns the temporary
+    path to write; :meth:`commit` renames every one into place, :meth:`discard` removes what was written.
+    """
+
+    def __init__(self):
+        self.pending: list[tuple[Path, Path, bool]] = []  # (temporary, final, is a directory)
+
+    def add(self, option: str, target: str, is_dir: bool = False) -> Path:
+        if not target.strip():
+            raise ParameterError(f"{option} needs a {'directory' if is_dir else 'file'} name, got an empty one")
+        final = Path(target)
+        if final.exists() and final.is_dir() != is_dir:
+            raise ParameterError(f"{option} {target}: exists and is {'not ' if is_dir else ''}a directory")
+        parent = final.parent
+        try:
+            parent.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise ParameterError(f"{option} {target}: cannot make its directory ({exc.strerror})") from None
+        if not os.access(parent, os.W_OK | os.X_OK):
+            raise ParameterError(f"{option} {target}: its directory {parent} is not writable")
+        temporary = parent / f".{final.stem}.partial-{os.getpid()}{final.suffix}"
+        if is_dir:
+            temporary.mkdir(exist_ok=True)
+        self.pending.append((temporary, final, is_dir))
+        return temporary
+
+    def commit(self) -> list[Path]:
+        """Rename every output into place (a directory's files into the directory); returns the final paths."""
+        done = []
+        for temporary, final, is_dir in self.pending:
+            if is_dir:
+                final.mkdir(parents=True, exist_ok=True)
+                for item in sorted(temporary.iterdir()):
+                    os.replace(item, final / item.name)
+                    done.append(final / item.name)
+                temporary.rmdir()
+            else:
+                os.replace(temporary, final)
+                done.append(final)
+        self.pending = []
+        return done
+
+    def discard(self) -> None:
+        for temporary, _, is_dir in self.pending:
+            if is_dir:
+                shutil.rmtree(temporary, ignore_errors=True)
+            else:
+                temporary.unlink(missing_ok=True)
+        self.pending = []
 
 
 def _cmd_info(args) -> int:
@@ -87,15 +145,16 @@ def parse_sets(items: list[str]) -> dict[str, str]:
 
 
 class _LiveView:
-    """Streams the run's poses to a meshcat server at about 30 frames per simulated second."""
+    """Streams the run's poses to a meshcat server on 127.0.0.1 at about 30 frames per simulated second."""
 
     def __init__(self):
         from harpy_wbc.model.robot import load_harpy
         from harpy_wbc.viz.replay import ReplayScene
+        from harpy_wbc.viz.server import LocalMeshcat
 
-        with contextlib.redirect_stdout(io.StringIO()):
-            self.scene = ReplayScene(load_harpy())
-        print(f"meshcat live view: {self.scene.vis.url()}", flush=True)
+        self.server = LocalMeshcat()
+        self.scene = ReplayScene(load_harpy(), visualizer=self.server.vis)
+        print(f"meshcat live view: {self.server.url}", flush=True)
         self.next_t = 0.0
 
     def __call__(self, measurement, plant) -> None:
@@ -107,9 +166,12 @@ class _LiveView:
     def finish(self, result) -> None:
         log = result.log
         self.scene.animate(log.t, log.q, log.thrust, forces=log.foot_force)
-        print(f"the run is loaded as an animation at {self.scene.vis.url()}", flush=True)
+        print(f"the run is loaded as an animation at {self.server.url}", flush=True)
         if sys.stdin.isatty():
             input("press Enter to close the viewer ")
+
+    def close(self) -> None:
+        self.server.close()
 
 
 def _cmd_run(args) -> int:
@@ -117,12 +179,66 @@ def _cmd_run(args) -> int:
 
     scenario = scenarios.get_scenario(args.name)
     overrides = parse_sets(args.set or [])
-    scenario.resolve(overrides)  # fail fast on bad keys, before any set-up
-    if args.duration is not None and not 0.0 < args.duration <= 600.0:
-        raise ParameterError(f"--duration must be in (0, 600] s, got {args.duration}")
+    params = scenario.resolve(overrides)  # fail fast on bad keys, before any set-up
+    duration = scenario.duration if args.duration is None else args.duration
+    if not 0.0 < duration <= 600.0:
+        raise ParameterError(f"--duration must be in (0, 600] s, got {duration}")
+    scenario.check_run(params, duration, args.seed, overrides)
+    outputs = Outputs()
+    try:
+        targets = {}
+        if args.json is not None and args.json != "-":
+            targets["json"] = outputs.add("--json", args.json)
+        if args.html is not None:
+            targets["html"] = outputs.add("--html", args.html)
+        if args.plots is not None:
+            targets["plots"] = outputs.add("--plots", args.plots, is_dir=True)
+        if args.log is not None:
+            from harpy_wbc.logfiles import check_log_path
+
+            check_log_path(args.log)
+            targets["log"] = outputs.add("--log", args.log)
+        result = _simulate(args, scenarios, overrides)
+        m = result.metrics
+        if "plots" in targets:
+            from harpy_wbc.viz.plots import write_plots
+
+            write_plots(result, targets["plots"])
+        if "html" in targets:
+            from harpy_wbc.viz.replay import write_replay
+
+            write_replay(result, targets["html"])
+        if "log" in targets:
+            from harpy_wbc.logfiles import write_log
+
+            write_log(result, targets["log"])
+        if "json" in targets:
+            _write_json(m, str(targets["json"]))
+        written = outputs.commit()
+    finally:
+        outputs.discard()
+    if not args.quiet and args.json != "-":
+        verdict = "SUCCESS" if m["success"] else f"FAILURE: {m['failure_reason']}"
+        print(f"{m['scenario']}: {verdict}")
+        print(f"  simulated {m['sim_time_s']} s in {m['wall_time_s']} s, realtime factor {m['realtime_factor']}")
+        print(f"  distance {m['distance_m']} m, mean speed {m['mean_speed_mps']} m/s, "
+              f"max roll {m['max_roll_deg']} deg, max pitch {m['max_pitch_deg']} deg")
+        print(f"  thrust mean {m['thrust_mean_n']} N, max {m['thrust_max_n']} N, energy {m['thrust_energy_j']} J")
+        print(f"  max friction ratio {m['max_friction_ratio']}, max foot slip {m['max_foot_slip_m']} m, "
+              f"limit violations {m['limit_violations']}")
+        if m["events_not_reached"]:
+            print(f"  not reached (the run ends first): {', '.join(m['events_not_reached'])}")
+        for path in written:
+            print(f"  wrote {path}")
+    if args.json == "-":
+        _write_json(m, "-")
+    return 1 if args.check and not m["success"] else 0
+
+
+def _simulate(args, scenarios, overrides):
+    """The run itself, with its progress bar and live view (both closed however it ends)."""
     show_bar = not args.quiet and sys.stderr.isatty()
-    bar = None
-    progress = None
+    bar = progress = view = None
     if show_bar:
         from tqdm import tqdm
 
@@ -132,43 +248,18 @@ def _cmd_run(args) -> int:
             bar.n = int(round(100 * fraction))
             bar.refresh()
 
-    observer = None
-    if args.view:
-        observer = _LiveView()
     try:
-        result = scenarios.run(args.name, overrides, args.duration, args.seed, progress, observer)
+        if args.view:
+            view = _LiveView()
+        result = scenarios.run(args.name, overrides, args.duration, args.seed, progress, view)
+        if view is not None:
+            view.finish(result)
+        return result
     finally:
         if bar is not None:
             bar.close()
-    if args.view:
-        observer.finish(result)
-    m = result.metrics
-    written = []
-    if args.plots:
-        from harpy_wbc.viz.plots import write_plots
-
-        written += [str(p) for p in write_plots(result, args.plots)]
-    if args.html:
-        from harpy_wbc.viz.replay import write_replay
-
-        with contextlib.redirect_stdout(io.StringIO()):  # meshcat's server announces its URL on stdout
-            written.append(str(write_replay(result, args.html)))
-    if args.json and args.json != "-":
-        _write_json(m, args.json)
-        written.append(args.json)
-    if not args.quiet and args.json != "-":
-        print(f"{m['scenario']}: {'SUCCESS' if m['success'] else 'FAILURE'}  (fell: {m['fell']})")
-        print(f"  simulated {m['sim_time_s']} s in {m['wall_time_s']} s, realtime factor {m['realtime_factor']}")
-        print(f"  distance {m['distance_m']} m, mean speed {m['mean_speed_mps']} m/s, "
-              f"max roll {m['max_roll_deg']} deg, max pitch {m['max_pitch_deg']} deg")
-        print(f"  thrust mean {m['thrust_mean_n']} N, max {m['thrust_max_n']} N, energy {m['thrust_energy_j']} J")
-        print(f"  max friction ratio {m['max_friction_ratio']}, max foot slip {m['max_foot_slip_m']} m, "
-              f"limit violations {m['limit_violations']}")
-        for path in written:
-            print(f"  wrote {path}")
-    if args.json == "-":
-        _write_json(m, "-")
-    return 0
+        if view is not None:
+            view.close()
 
 
 def _cmd_bench(args) -> int:
@@ -208,6 +299,7 @@ def _cmd_bench(args) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="harpy-wbc", description="Whole-body control for Harpy, a thruster-assisted biped.")
+    parser.add_argument("--version", action="version", version=f"harpy-wbc {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
     info = sub.add_parser("info", help="print the robot's figures (mass, heights, joint limits, thrust-to-weight)")
     info.add_argument("--json", metavar="FILE", help="also write the figures as JSON ('-' prints only JSON)")
@@ -224,6 +316,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--json", metavar="FILE", help="write the metrics JSON ('-': print it as the last line)")
     run.add_argument("--html", metavar="FILE", help="write a self-contained meshcat replay")
     run.add_argument("--plots", metavar="DIR", help="write the run's figures as PNG into DIR")
+    run.add_argument("--log", metavar="FILE", help="write the log, a row per control tick: .npz, .parquet or .rrd (rerun)")
+    run.add_argument("--check", action="store_true", help="exit 1 when the scenario fails its success criteria")
     run.add_argument("--quiet", action="store_true", help="no progress bar, no summary")
     run.add_argument("--view", action="store_true", help="open a meshcat server, print its URL, show the run live")
     run.set_defaults(func=_cmd_run)
@@ -242,8 +336,20 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return args.func(args)
     except (HarpyError, OSError) as exc:
+        if isinstance(exc, BrokenPipeError):
+            return _quiet_broken_pipe()
         print(f"harpy-wbc: error: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print("harpy-wbc: interrupted", file=sys.stderr)
+        return 130
+
+
+def _quiet_broken_pipe() -> int:
+    """The reader of stdout went away (``harpy-wbc list | head -1``): say nothing more, exit as SIGPIPE would."""
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, sys.stdout.fileno())
+    return 141
 
 
 if __name__ == "__main__":

@@ -113,6 +113,7 @@ class WbcController:
             self.qp.builder.fan_enabled[j] = not failed[j]
         t1 = perf_counter()
         refs = self.reference(m.t, state)
+        com_plan = np.array(refs.com, dtype=float)
         if self.governor is not None:
             refs = self.governor(m.t, state, refs)
         self.contact_plan = dict(refs.contact)
@@ -122,6 +123,6 @@ class WbcController:
         solution, qp = self.qp.last_solution, self.qp.timing
         self.timing = {"pinocchio": t1 - t0, "references": t2 - t1, "build": qp["build"], "solve": qp["solve"],
                        "command": perf_counter() - t2 - qp["build"] - qp["solve"]}  # the record, the fan monitor
-        self.log = {"qp_ok": solution.ok, "planned_forces": solution.forces, "com_ref": refs.com,
-                    "thrust_cmd": command.thrust}
+        self.log = {"qp_ok": float(solution.ok), "planned_force": solution.forces, "com_ref": refs.com,
+                    "com_plan": com_plan, "thrust_qp": solution.thrust_command, "thrust_cmd": command.thrust}
         return command

@@ -383,7 +383,7 @@ def test_with_fans_on_demand_the_fans_idle_until_the_push_and_then_catch_it():
     assert m["recovered"] and np.max(log.thrust[log.t > 3.0]) > 5.0, m
     assert not scenarios.run("push", {**params, "thrusters": False}, duration=7.0).metrics["recovered"]
     with pytest.raises(ParameterError, match="fans_on_demand"):
-        scenarios.run("push", {**params, "thrusters": False, "fans_on_demand": True}, duration=0.1)
+        scenarios.run("push", {"thrusters": False, "fans_on_demand": True}, duration=0.1)
 
 
 def test_walking_with_fans_on_demand_the_legs_walk_and_a_push_wakes_the_fans():
@@ -425,7 +425,7 @@ def test_woken_fans_sleep_again_once_the_walk_is_calm():
     assert np.max(log.thrust[log.t > 7.0]) < 0.05
     assert np.mean(log.v[log.t > 7.0, 0]) > 0.35
     with pytest.raises(ParameterError, match="fans_sleep_after_s"):
-        scenarios.run("push", params, duration=0.1)
+        scenarios.run("push", {k: v for k, v in params.items() if k != "push_time"}, duration=0.1)
 
 
 def test_walker_rejects_a_fans_sleep_without_fans_on_demand():

@@ -137,7 +137,9 @@ def test_cli_run_prints_metrics_json_last(tmp_path):
     metrics = json.loads(out.stdout.strip().splitlines()[-1])
     assert COMMON_KEYS <= set(metrics) and metrics["scenario"] == "trot-capture"
     assert metrics["params"]["push_ns"] == 0.0
-    assert len(list((tmp_path / "plots").glob("*.png"))) == 6
+    assert {p.name for p in (tmp_path / "plots").glob("*.png")} == {
+        "joint_angles_left.png", "joint_angles_right.png", "joint_torques.png", "body_height_thrust.png",
+        "ground_reaction_forces.png", "pitch_roll.png", "top_view.png", "solve_times.png", "capture_offsets.png"}
     html = (tmp_path / "replay.html").read_text()
     assert "<html" in html.lower() and len(html) > 100_000  # meshcat's viewer and the animation, offline
 

@@ -140,3 +140,75 @@ def test_mujoco_render_has_the_same_silhouette(robot, tmp_path):
     overlay = np.stack([meshcat_mask, mujoco_mask, np.zeros_like(mujoco_mask)], axis=-1).astype(np.uint8) * 255
     Image.fromarray(overlay).save(tmp_path / "silhouettes.png")  # red: meshcat only, green: MuJoCo only, yellow: both
     assert iou > 0.85, iou
+
+
+@pytest.fixture(scope="module")
+def short_walk():
+    from harpy_wbc import scenarios
+
+    return scenarios.run("walk", duration=1.6)
+
+
+def _green(img):
+    r, g, b = img[..., 0], img[..., 1], img[..., 2]
+    return (g > r + 15) & (g > b + 15)  # ground forces (0.1, 0.75, 0.2) and their translucent cones
+
+
+def test_replay_overlays_follow_the_log(robot, short_walk, tmp_path):
+    """Two moments of one walk's replay: each thrust bar is drawn as long as the logged thrust makes it (1 cm/N),
+    and the force bar of a foot in the air is gone while the stance foot's shows."""
+    import pinocchio as pin
+
+    from harpy_wbc.viz.replay import THRUST_BAR_M_PER_N, replay_scene
+
+    log = short_walk.log
+    with contextlib.redirect_stdout(io.StringIO()):
+        scene = replay_scene(short_walk)
+    scene.clean_background()
+    eye = [0.95, -0.3, 0.15]  # closer than a replay's own camera, more in front: longer bars, feet apart
+    scene.look_from(eye)
+    page = tmp_path / "walk.html"
+    page.write_text(scene.vis.window.html())
+    rows = np.minimum(np.searchsorted(log.t, log.t[0] + scene.frame_times), len(log.t) - 1)
+    left_z, right_z = log.foot_force[rows, 0, 2], log.foot_force[rows, 1, 2]
+    thrust = log.thrust[rows, 0]
+    # the strongest left thrust while the right foot swings, and a moment near half of it with both feet down
+    swing = np.flatnonzero((right_z < 0.5) & (left_z > 10.0) & (scene.frame_times > 0.3))
+    high = swing[np.argmax(thrust[swing])]
+    both = np.flatnonzero((right_z > 10.0) & (left_z > 10.0) & (scene.frame_times > 0.3))
+    low = both[np.argmin(np.abs(thrust[both] - 0.5 * thrust[high]))]
+    assert thrust[high] > 6.0 and thrust[low] < 0.7 * thrust[high]  # the moments are different enough to tell
+    drawn = {}
+    for k in (high, low):
+        i = rows[k]
+        img = np.asarray(Image.open(screenshot(page, tmp_path / f"t{k}.png", W, H, moment=scene.frame_times[k]))
+                         .convert("RGB")).astype(float)
+        shift = scene.frame_shift[k]
+        pin.forwardKinematics(robot.model, robot.data, log.q[i])
+        pin.updateFramePlacements(robot.model, robot.data)
+        fan = robot.data.oMf[robot.frame_ids["left_thruster"]]
+        length = log.thrust[i, 0] * THRUST_BAR_M_PER_N
+        ends = [fan.act(np.array([0.0, 0.0, 0.03 + s])) + shift for s in (0.0, length)]
+        a, b = project(ends, eye, W, H)
+        axis = (b - a) / np.linalg.norm(b - a)
+        _, _, orange = _masks(img)
+        ys, xs = np.nonzero(orange)
+        pixels = np.column_stack([xs, ys]) - a
+        along, across = pixels @ axis, pixels @ np.array([-axis[1], axis[0]])
+        near = (np.abs(across) < 8.0) & (along > -10.0) & (along < np.linalg.norm(b - a) + 25.0)
+        assert near.sum() > 20, f"no thrust bar drawn at t = {scene.frame_times[k]} s"
+        drawn[k] = along[near].max() - along[near].min()
+        expected = float(np.linalg.norm(b - a))
+        assert abs(drawn[k] - expected) < 0.25 * expected + 4.0, (scene.frame_times[k], drawn[k], expected)
+        green = _green(img)
+        radius = robot.params.geometry.foot_radius
+        for side, loaded in (("left", True), ("right", log.foot_force[i, 1, 2] > 2.0)):
+            contact = robot.data.oMf[robot.frame_ids[f"{side}_foot"]].translation - [0.0, 0.0, radius] + shift
+            u, v = project([contact], eye, W, H)[0].astype(int)
+            around = green[max(v - 12, 0):v + 12, max(u - 12, 0):u + 12].sum()
+            if loaded:
+                assert around > 30, (side, scene.frame_times[k], around)
+            else:
+                assert around < 5, (side, scene.frame_times[k], around)
+    assert drawn[high] > 1.3 * drawn[low]
+

@@ -27,6 +27,7 @@ class WalkingController(WbcController):
     def __init__(self, robot, walker: Walker, config: WbcConfig, governor=None, estimator=None):
         super().__init__(robot, walker, config, governor=governor, estimator=estimator)
         self.walker = walker
+        self._logged_plan = None  # the MPC plan whose solve time is logged already
 
     @property
     def mpc_failures(self) -> int:
@@ -38,4 +39,10 @@ class WalkingController(WbcController):
         if plan is not None and len(plan.footholds):  # logged, like the capture point, relative to the CoM
             foothold = self.walker._to_world(plan.footholds[0]) - self.state.com[:2]
             self.log["capture_x"], self.log["capture_y"] = float(foothold[0]), float(foothold[1])
+            self.log["foothold"] = self.walker._to_world(plan.footholds[0])
+            self.log["capture_point"] = self.walker._to_world(plan.dcm)
+            self.log["thrust_plan"] = plan.thrust[0]
+            if plan is not self._logged_plan:  # solved on this tick
+                self.log["mpc_solve_us"] = plan.solve_us
+                self._logged_plan = plan
         return command

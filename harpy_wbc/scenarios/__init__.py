@@ -31,8 +31,49 @@ def run(name: str, overrides: dict | None = None, duration: float | None = None,
     duration = scenario.duration if duration is None else float(duration)
     if not 0.0 < duration <= 600.0:
         raise ParameterError(f"duration must be in (0, 600] s, got {duration!r}")
+    missed = scenario.check_run(params, duration, seed, overrides)
     setup = scenario.build(params, seed)
-    return run_setup(setup, name, params, duration, seed, progress, observer)
+    result = run_setup(setup, name, params, duration, seed, progress, observer)
+    m = result.metrics
+    m["events_not_reached"] = missed  # events at their default times after the run's end: they did not happen
+    m["failure_reason"] = failure_reason(m, scenario)
+    m["provenance"] = provenance(setup)
+    return result
+
+
+def failure_reason(metrics: dict, scenario: Scenario) -> str | None:
+    """Why a run failed, in one line (None when it succeeded)."""
+    if metrics["success"]:
+        return None
+    if metrics["fell"]:
+        return f"fell at {metrics['fall_time_s']} s"
+    if metrics["limit_violations"]:
+        return f"{metrics['limit_violations']} commands outside the robot's limits"
+    return f"criteria not met after {metrics['sim_time_s']} s: {scenario.success_doc}"
+
+
+def provenance(setup: ScenarioSetup) -> dict:
+    """What made the run: the package's version, its git commit where known, the QP tick's backend, the plant."""
+    import dataclasses
+    import subprocess
+    from pathlib import Path
+
+    from harpy_wbc import __version__, native
+
+    try:
+        commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=Path(__file__).parent, capture_output=True,
+                                text=True, timeout=5).stdout.strip() or None
+    except (OSError, subprocess.SubprocessError):
+        commit = None
+    controller = setup.controller
+    qp = getattr(controller, "qp", None)
+    if qp is None:
+        backend = "none (no whole-body QP)"
+    else:
+        backend = "C++" if qp.builder.native is not False and native.available() else "Python"
+    plant = dataclasses.asdict(setup.plant.config)
+    return {"version": __version__, "commit": commit, "wbc_tick_backend": backend,
+            "native_available": native.available(), "plant": plant}
 
 
 __all__ = ["Key", "Scenario", "ScenarioSetup", "RunResult", "SCENARIOS", "get_scenario", "run"]

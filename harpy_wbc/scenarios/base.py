@@ -31,6 +31,7 @@ class Key:
         help: one line, with the unit.
         low, high: inclusive range of a number.
         choices: allowed values of a string.
+        event: the key is the time of an event in the run (s): a run that ends before it is refused.
     """
 
     name: str
@@ -39,6 +40,7 @@ class Key:
     low: float | None = None
     high: float | None = None
     choices: tuple[str, ...] | None = None
+    event: bool = False
 
     def describe(self) -> str:
         if self.choices:
@@ -138,12 +140,26 @@ class Scenario:
             params[name] = key.parse(value) if isinstance(value, str) else key.check(value)
         return params
 
+    def check_run(self, params: dict[str, Any], duration: float, seed: int, overrides: dict | None = None) -> list[str]:
+        """Refuse a run that cannot show what it is set to: a negative seed, or an event set (in ``overrides``) at or
+        after its end. Returns the events left at their defaults that the run ends before (they do not happen)."""
+        if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+            raise ParameterError(f"seed must be a non-negative integer, got {seed!r}")
+        missed = []
+        for key in self.keys:
+            if key.event and params[key.name] >= duration:
+                if key.name in (overrides or {}):
+                    raise ParameterError(f"{key.name}={params[key.name]} s is at or after the run's end ({duration} s): "
+                                         "the event would never happen; lengthen --duration or move it")
+                missed.append(key.name)
+        return missed
+
 
 def push_keys(push_ns: float, push_time: float, direction_deg: float) -> tuple[Key, ...]:
     """The keys of a push on the base, with the scenario's defaults."""
     return (
         Key("push_ns", push_ns, "impulse on the base (N s)", 0.0, 10.0),
-        Key("push_time", push_time, "time of the push (s)", 0.0, 60.0),
+        Key("push_time", push_time, "time of the push (s)", 0.0, 60.0, event=True),
         Key("push_direction_deg", direction_deg, "direction of the push in the ground plane (deg, 0 forward, 90 left)",
             -180.0, 180.0),
     )

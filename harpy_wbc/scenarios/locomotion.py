@@ -253,7 +253,7 @@ PUSH = Scenario(
     keys=(
         Key("impulse_ns", 2.0, "impulse on the base (N s)", 0.0, 20.0),
         Key("direction_deg", 0.0, "direction of the push in the ground plane (deg, 0 forward, 90 left)", -180.0, 180.0),
-        Key("push_time", 3.0, "time of the push (s)", 1.0, 30.0),
+        Key("push_time", 3.0, "time of the push (s)", 1.0, 30.0, event=True),
         Key("speed", 0.0, "walking speed forward (m/s; 0: in place), the velocity the recovery is judged against",
             0.0, 1.0),
         Key("thrusters", True, "off: the legs and the capture point alone"),
@@ -345,7 +345,7 @@ THRUSTER_FAILURE = Scenario(
     summary="one fan stops while walking; the controller notices from the measured thrust and walks on",
     keys=(
         Key("fail", "left", "which fan fails", choices=("left", "right")),
-        Key("fail_time", 3.0, "when it fails (s)", 0.5, 30.0),
+        Key("fail_time", 3.0, "when it fails (s)", 0.5, 30.0, event=True),
         Key("speed", 0.3, "commanded walking speed (m/s)", 0.0, 1.0),
         Key("reaction", "stand", "after the failure: stand at the next double support, or walk on the legs alone",
             choices=("stand", "legs")),

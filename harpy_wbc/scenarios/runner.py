@@ -16,7 +16,7 @@ from harpy_wbc.metrics import compute_metrics, fallen
 from harpy_wbc.model.robot import ACTUATED_JOINTS
 from harpy_wbc.scenarios.base import ScenarioSetup
 from harpy_wbc.errors import ParameterError
-from harpy_wbc.log import SimLog
+from harpy_wbc.log import SimLog, controller_row
 from harpy_wbc.sim.plant import check_drive_mode
 from harpy_wbc.types import Command
 
@@ -79,6 +79,8 @@ def run_setup(setup: ScenarioSetup, scenario: str, params: dict, duration: float
         raise ParameterError(f"the controller's QP period is {qp_dt} s but the plant's control period is {dt} s: "
                              "build the controller with WbcConfig(dt=plant.config.control_dt)")
     steps = int(round(duration / dt))
+    if steps < 1:
+        raise ParameterError(f"duration {duration} s is shorter than one control period ({dt} s)")
     log = SimLog()
     measurement = plant.measure()
     previous = Command(joint_position=plant.actuated_positions())
@@ -110,7 +112,7 @@ def run_setup(setup: ScenarioSetup, scenario: str, params: dict, duration: float
             imu_rpy=measurement.imu_rpy, imu_true_rpy=rpy,
             pitch_f=internals.get("pitch", np.nan), roll_f=internals.get("roll", np.nan),
             capture=[internals.get("capture_x", np.nan), internals.get("capture_y", np.nan)],
-            tick_us=tick_us,
+            tick_us=tick_us, **controller_row(internals),
         )
         estimate = getattr(controller, "estimate", None)
         if estimate is not None:  # what the controller took the base to be at the measurement's time (before this step)
@@ -126,7 +128,9 @@ def run_setup(setup: ScenarioSetup, scenario: str, params: dict, duration: float
     wall = time.perf_counter() - wall_start
     if progress is not None:
         progress(1.0)
+    mpc_us = log.mpc_solve_us[np.isfinite(log.mpc_solve_us)] if len(log) else np.zeros(0)
     metrics = compute_metrics(log, setup, params, scenario, seed, wall, violations,
                               qp_failures=getattr(controller, "qp_failures", None),
-                              mpc_failures=getattr(controller, "mpc_failures", None))
+                              mpc_failures=getattr(controller, "mpc_failures", None),
+                              mpc_us=mpc_us if mpc_us.size else None)
     return RunResult(metrics=metrics, log=log, setup=setup)

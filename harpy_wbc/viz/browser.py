@@ -27,15 +27,17 @@ def chromium_path() -> str | None:
     return None
 
 
-def screenshot(page: str | Path, png: str | Path, width: int = 800, height: int = 600, wait_ms: int = 2500) -> Path:
-    """Render ``page`` (a local HTML file) at ``width`` x ``height`` and save a PNG."""
+def screenshot(page: str | Path, png: str | Path, width: int = 800, height: int = 600, wait_ms: int = 2500,
+               moment: float | None = None) -> Path:
+    """Render ``page`` (a local HTML file) at ``width`` x ``height`` and save a PNG; a replay's ``moment`` (s) stops
+    its animation there."""
     exe = chromium_path()
     if exe is None:
         raise HarpyError(f"no Chromium found for the screenshot: {INSTALL_HINT}")
     png = Path(png).resolve()
     with tempfile.TemporaryDirectory() as profile:
         cmd = [exe, *FLAGS, f"--user-data-dir={profile}", f"--window-size={width},{height}",
-               f"--virtual-time-budget={wait_ms}", f"--screenshot={png}", Path(page).resolve().as_uri()]
+               f"--virtual-time-budget={wait_ms}", f"--screenshot={png}", Path(page).resolve().as_uri() + ("" if moment is None else f"#t={moment}")]
         done = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
     if not png.is_file():
         raise HarpyError(f"Chromium wrote no screenshot of {page} (exit {done.returncode}): {done.stderr[-500:]}")

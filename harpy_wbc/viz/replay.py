@@ -1,11 +1,15 @@
-"""meshcat views of Harpy: the live viewer, the offline replay of a run, and single-pose pages.
+"""meshcat views of Harpy: the offline replay of a run, the live view, and single-pose pages.
 
 The robot is drawn from the URDF's visual shapes (Pinocchio's visual geometry model). Overlays a
 control person wants to see: each fan's thrust as an orange bar along its axis (1 cm per newton),
 the CoM (a black ball) and its ground projection, each foot's ground reaction force as a green bar
-(1 cm per 2 N), the friction cone at each foot in contact (translucent), the capture point
-(a purple marker on the ground) and the planned footholds (yellow). meshcat's ``static_html()``
-keeps animations set with ``set_animation``, so a replay file plays without a server.
+(1 cm per 2 N) with its friction cone while the foot bears load (translucent), the capture point
+(a purple disc on the ground) and the next planned foothold (yellow disc).
+
+A replay is one HTML file, written with no server (:mod:`harpy_wbc.viz.static_scene`). Its animation
+carries each object's position, rotation, scale and visibility per frame, so bars change length
+and overlays appear and vanish as in the log; the scene moves under the camera so that the robot
+stays in view. ``replay.html#t=1.5`` opens it stopped at 1.5 s.
 """
 
 from __future__ import annotations
@@ -20,18 +24,22 @@ import numpy as np
 import pinocchio as pin
 
 from harpy_wbc.model.robot import THRUSTER_FRAMES, HarpyModel
+from harpy_wbc.viz.static_scene import static_visualizer
+from harpy_wbc.world import SIDES
 
 THRUST_BAR_M_PER_N = 0.01
 GRF_BAR_M_PER_N = 0.005
+SCALED = {f"thrust/{frame}" for frame in THRUSTER_FRAMES} | {f"overlays/grf_{side}" for side in SIDES}  # the bars
 COLORS = {"thrust": (1.0, 0.55, 0.0, 0.95), "com": (0.05, 0.05, 0.05, 1.0), "grf": (0.1, 0.75, 0.2, 0.9),
           "cone": (0.1, 0.75, 0.2, 0.18), "capture": (0.55, 0.2, 0.75, 1.0), "foothold": (0.95, 0.85, 0.1, 0.9)}
 
 
-def _bar(start: np.ndarray, vector: np.ndarray) -> np.ndarray:
-    """Transform that maps meshcat's unit cylinder (along y, centred) onto the segment start -> start + vector."""
+def _bar(start: np.ndarray, vector: np.ndarray) -> np.ndarray | None:
+    """Transform that maps meshcat's unit cylinder (along y, centred) onto the segment start -> start + vector
+    (None for a segment too short to draw)."""
     length = float(np.linalg.norm(vector))
     if length < 1e-6:
-        return mt.translation_matrix(start) @ np.diag([1e-4, 1e-4, 1e-4, 1.0])
+        return None
     y = vector / length
     x = np.cross(y, [0.0, 0.0, 1.0]) if abs(y[2]) < 0.99 else np.cross(y, [1.0, 0.0, 0.0])
     x /= np.linalg.norm(x)
@@ -40,6 +48,15 @@ def _bar(start: np.ndarray, vector: np.ndarray) -> np.ndarray:
     T[:3, 0], T[:3, 1], T[:3, 2] = x, y * length, z
     T[:3, 3] = start + 0.5 * vector
     return T
+
+
+def decompose(transform: np.ndarray) -> tuple[list, list, list]:
+    """Position, quaternion (x, y, z, w, three.js order) and scale of a transform ``[R diag(s) | p]`` (R a rotation)."""
+    scale = np.linalg.norm(transform[:3, :3], axis=0)
+    rotation = np.eye(4)
+    rotation[:3, :3] = transform[:3, :3] / scale
+    w, x, y, z = mt.quaternion_from_matrix(rotation)
+    return transform[:3, 3].tolist(), [x, y, z, w], scale.tolist()
 
 
 def _material(rgba) -> mg.MeshLambertMaterial:
@@ -66,7 +83,7 @@ class ReplayScene:
     def __init__(self, robot: HarpyModel, terrain=None, visualizer: meshcat.Visualizer | None = None,
                  show_ground: bool = True):
         self.robot = robot
-        self.vis = visualizer if visualizer is not None else meshcat.Visualizer()
+        self.vis = visualizer if visualizer is not None else static_visualizer()
         self.geom_model = pin.buildGeomFromUrdf(robot.model, str(robot.urdf_path), pin.GeometryType.VISUAL)
         self.geom_data = self.geom_model.createData()
         self.offsets = {}
@@ -82,12 +99,14 @@ class ReplayScene:
         self.vis["overlays/com_ground"].set_object(mg.Cylinder(0.003, 0.03), _material(COLORS["com"]))
         self.vis["overlays/capture_point"].set_object(mg.Cylinder(0.004, 0.03), _material(COLORS["capture"]))
         mu = robot.params.contact.friction
-        for side in ("left", "right"):
+        for side in SIDES:
             self.vis[f"overlays/grf_{side}"].set_object(mg.Cylinder(1.0, 0.008), _material(COLORS["grf"]))
             # a cone of half-angle atan(mu), 0.12 m tall, apex at the contact point
             self.vis[f"overlays/cone_{side}"].set_object(mg.Cylinder(0.12, radiusTop=0.12 * mu, radiusBottom=0.0),
                                                           _material(COLORS["cone"]))
-            self.vis[f"overlays/foothold_{side}"].set_object(mg.Cylinder(0.003, 0.025), _material(COLORS["foothold"]))
+        self.vis["overlays/foothold"].set_object(mg.Cylinder(0.003, 0.03), _material(COLORS["foothold"]))
+        self.frame_times = np.zeros(0)  # the animation's frame times (s from the log's start)
+        self.frame_shift = np.zeros((0, 3))  # per frame, where the scene is moved to keep the robot in view (m)
         self.ground_bounds: tuple | None = None  # ((x_min, y_min), (x_max, y_max)) of the floor drawn, m
         if show_ground:
             self.fit_ground((-10.0, -3.0), (10.0, 3.0))
@@ -123,47 +142,52 @@ class ReplayScene:
             self.vis[f"box_{i}"].set_object(mg.Box(list(box.size)), _material((0.6, 0.45, 0.3, 1.0)))
             self.vis[f"box_{i}"].set_transform(mt.translation_matrix(list(box.center)))
 
-    def transforms(self, q: np.ndarray, thrust=(0.0, 0.0), forces=None, capture=None, footholds=None) -> dict[str, np.ndarray]:
-        """World transform of every drawn object for configuration ``q``, thrust (N), foot forces
-        (2 x 3, N, world; None hides them), the capture point (x, y) and footholds (side -> (x, y))."""
+    def transforms(self, q: np.ndarray, thrust=(0.0, 0.0), forces=None, capture=None,
+                   foothold=None) -> dict[str, np.ndarray | None]:
+        """World transform of every drawn object (None: not drawn) for configuration ``q``, thrust (N), foot forces
+        (2 x 3, N, world; None hides them), the capture point and the next foothold (world x, y; m)."""
         pin.forwardKinematics(self.robot.model, self.robot.data, q)
         pin.updateFramePlacements(self.robot.model, self.robot.data)
         pin.updateGeometryPlacements(self.robot.model, self.robot.data, self.geom_model, self.geom_data)
-        out = {}
+        out: dict[str, np.ndarray | None] = {}
         for path, (gid, offset) in self.offsets.items():
             out[path] = self.geom_data.oMg[gid].homogeneous @ offset
         for frame, f in zip(THRUSTER_FRAMES, thrust):
             placement = self.robot.data.oMf[self.robot.frame_ids[frame]]
-            length = max(float(f), 1e-3) * THRUST_BAR_M_PER_N
+            length = float(f) * THRUST_BAR_M_PER_N
+            if not length > 1e-3:  # under 0.1 N (or NaN): no bar
+                out[f"thrust/{frame}"] = None
+                continue
             bar = mt.translation_matrix([0.0, 0.0, 0.03 + 0.5 * length]) @ mt.rotation_matrix(math.pi / 2, [1, 0, 0]) \
                 @ np.diag([1.0, length, 1.0, 1.0])
             out[f"thrust/{frame}"] = placement.homogeneous @ bar
         com = pin.centerOfMass(self.robot.model, self.robot.data, q)
         out["overlays/com"] = mt.translation_matrix(com)
         flat = mt.rotation_matrix(math.pi / 2, [1, 0, 0])  # meshcat cylinders along y -> along z
-        out["overlays/com_ground"] = mt.translation_matrix([com[0], com[1], 0.0015]) @ flat
-        hidden = np.diag([1e-4, 1e-4, 1e-4, 1.0])
-        out["overlays/capture_point"] = (mt.translation_matrix([capture[0], capture[1], 0.002]) @ flat
-                                         if capture is not None and np.all(np.isfinite(capture)) else hidden)
+
+        def disc(xy):
+            if xy is None or not np.all(np.isfinite(xy)):
+                return None
+            return mt.translation_matrix([float(xy[0]), float(xy[1]), 0.002]) @ flat
+
+        out["overlays/com_ground"] = disc(com[:2])
+        out["overlays/capture_point"] = disc(capture)
+        out["overlays/foothold"] = disc(foothold)
         radius = self.robot.params.geometry.foot_radius
-        for i, side in enumerate(("left", "right")):
+        for i, side in enumerate(SIDES):
             foot = self.robot.data.oMf[self.robot.frame_ids[f"{side}_foot"]].translation
             contact = foot - np.array([0.0, 0.0, radius])
             f = None if forces is None else np.asarray(forces[i], float)
-            if f is not None and f[2] > 2.0:
-                out[f"overlays/grf_{side}"] = _bar(contact, GRF_BAR_M_PER_N * f)
-                out[f"overlays/cone_{side}"] = mt.translation_matrix(contact + [0.0, 0.0, 0.06]) @ flat
-            else:
-                out[f"overlays/grf_{side}"] = hidden
-                out[f"overlays/cone_{side}"] = hidden
-            hold = None if footholds is None else footholds.get(side)
-            out[f"overlays/foothold_{side}"] = (mt.translation_matrix([hold[0], hold[1], 0.0015]) @ flat
-                                                if hold is not None else hidden)
+            loaded = f is not None and f[2] > 2.0
+            out[f"overlays/grf_{side}"] = _bar(contact, GRF_BAR_M_PER_N * f) if loaded else None
+            out[f"overlays/cone_{side}"] = mt.translation_matrix(contact + [0.0, 0.0, 0.06]) @ flat if loaded else None
         return out
 
-    def show(self, q: np.ndarray, thrust=(0.0, 0.0), forces=None, capture=None, footholds=None) -> None:
-        for path, transform in self.transforms(q, thrust, forces, capture, footholds).items():
-            self.vis[path].set_transform(transform)
+    def show(self, q: np.ndarray, thrust=(0.0, 0.0), forces=None, capture=None, foothold=None) -> None:
+        for path, transform in self.transforms(q, thrust, forces, capture, foothold).items():
+            self.vis[path].set_property("visible", transform is not None)
+            if transform is not None:
+                self.vis[path].set_transform(transform)
 
     def clean_background(self) -> None:
         """White background, no grid or axes (for pictures that are measured)."""
@@ -171,51 +195,86 @@ class ReplayScene:
         self.vis["/Grid"].set_property("visible", False)
         self.vis["/Axes"].set_property("visible", False)
 
-    def animate(self, times, configurations, thrusts, fps: float = 30.0, forces=None, captures=None) -> None:
-        """Set an animation of the logged run (times in s; forces n x 2 x 3; captures n x 2 world points)."""
+    def animate(self, times, configurations, thrusts, fps: float = 30.0, forces=None, captures=None, footholds=None,
+                follow=None) -> None:
+        """Set an animation of the logged run (times in s; thrusts n x 2, N; forces n x 2 x 3, N; captures and
+        footholds n x 2, world m; ``follow`` n x 3, the world point (m) the camera looks at, None: the origin)."""
         anim = meshcat.animation.Animation(default_framerate=fps)
         times = np.asarray(times)
         n_frames = max(1, int(math.floor((times[-1] - times[0]) * fps)) + 1)
-        for k in range(n_frames):
-            i = min(int(np.searchsorted(times, times[0] + k / fps)), len(times) - 1)
+        self.frame_times = np.arange(n_frames) / fps
+        rows = np.minimum(np.searchsorted(times, times[0] + self.frame_times), len(times) - 1)
+        self.frame_shift = np.zeros((n_frames, 3))
+        if follow is not None:
+            self.frame_shift[:] = -np.asarray(follow, float)[rows]
+        shown: dict[str, bool] = {}
+        for k, i in enumerate(rows):
+            pick = (lambda series: None if series is None else series[i])
             with anim.at_frame(self.vis, k) as frame:
-                extra = (None if forces is None else forces[i], None if captures is None else captures[i])
-                for path, transform in self.transforms(configurations[i], thrusts[i], *extra).items():
-                    frame[path].set_transform(transform)
-        self.show(configurations[0], thrusts[0], None if forces is None else forces[0],
-                  None if captures is None else captures[0])
+                if follow is not None:
+                    frame.set_transform(mt.translation_matrix(self.frame_shift[k]))
+                for path, transform in self.transforms(configurations[i], thrusts[i], pick(forces), pick(captures),
+                                                       pick(footholds)).items():
+                    visible = transform is not None
+                    if k == 0 or shown[path] != visible:  # visibility is a step track: its changes suffice
+                        frame[path].set_property("visible", "boolean", visible)
+                        shown[path] = visible
+                    if visible:
+                        position, quaternion, scale = decompose(transform)
+                        frame[path].set_property("position", "vector3", position)
+                        frame[path].set_property("quaternion", "quaternion", quaternion)
+                        if path in SCALED:
+                            frame[path].set_property("scale", "vector3", scale)
+        self.show(configurations[0], thrusts[0], pick_first(forces), pick_first(captures), pick_first(footholds))
         self.vis.set_animation(anim, play=True, repetitions=1)
 
 
+def pick_first(series):
+    return None if series is None else series[0]
+
+
+REPLAY_EYE = (1.2, -1.0, 0.3)  # the replay's camera, from the CoM it follows (m, world axes)
+FOLLOW_SMOOTHING_S = 0.5  # the camera follows the CoM averaged over this window (s): steps do not shake it
+
+
+def _smoothed(times: np.ndarray, xy: np.ndarray, window: float) -> np.ndarray:
+    """``xy`` (n x 2) averaged over a centred window of ``window`` seconds."""
+    dt = float(np.median(np.diff(times))) if len(times) > 1 else 1.0
+    half = max(0, int(round(0.5 * window / dt)))
+    padded = np.pad(xy, ((half, half), (0, 0)), mode="edge")
+    kernel = np.ones(2 * half + 1) / (2 * half + 1)
+    return np.column_stack([np.convolve(padded[:, c], kernel, mode="valid") for c in range(2)])
+
+
 def replay_scene(result, fps: float = 30.0) -> ReplayScene:
-    """The animated scene of a run (:func:`write_replay` saves it): the floor covers the whole path, 3 m beyond it."""
+    """The animated scene of a run (:func:`write_replay` saves it): the floor covers the whole path, 3 m beyond it,
+    and the camera follows the robot's CoM."""
     plant = result.setup.plant
     scene = ReplayScene(plant.robot, plant.config.terrain)
     log = result.log
     captures = None
-    if log.has("capture") and np.any(np.isfinite(log.capture)):
-        captures = log.com[:, :2] + np.nan_to_num(log.capture)  # the capture offsets are from the CoM
-    scene.animate(log.t, log.q, log.thrust, fps, forces=log.foot_force, captures=captures)
-    # meshcat's orbit controls look at the world origin: a run that travels is shifted so the middle of its
-    # path sits there, and the camera backs off to see all of it
+    if log.has("capture_point") and np.any(np.isfinite(log.capture_point)):
+        captures = log.capture_point
+    elif log.has("capture") and np.any(np.isfinite(log.capture)):
+        captures = log.com[:, :2] + log.capture  # the capture law's offsets are from the CoM
+    footholds = log.foothold if log.has("foothold") and np.any(np.isfinite(log.foothold)) else None
+    follow = np.column_stack([_smoothed(log.t, log.com[:, :2], FOLLOW_SMOOTHING_S),
+                              np.full(len(log.t), float(np.median(log.com[:, 2])))])
+    scene.animate(log.t, log.q, log.thrust, fps, forces=log.foot_force, captures=captures, footholds=footholds,
+                  follow=follow)
     base = log.q[:, :2]
-    centre = 0.5 * (base.min(axis=0) + base.max(axis=0))
-    extent = float(np.max(base.max(axis=0) - base.min(axis=0)))
     scene.fit_ground(np.minimum(base.min(axis=0), -3.0), np.maximum(base.max(axis=0), 3.0), margin=3.0)
-    if extent > 0.5:
-        scene.vis.set_transform(mt.translation_matrix([-centre[0], -centre[1], 0.0]))
-        scene.vis["/Grid"].set_property("visible", False)  # meshcat's grid stays at the viewer's origin: not the world's
-        scale = max(1.0, 0.6 * extent)
-        scene.look_from([1.3 * scale, -1.1 * scale, 0.6 * scale])
+    for helper in ("/Grid", "/Axes"):  # meshcat's grid and axes stay at the viewer's origin: not the world's
+        scene.vis[helper].set_property("visible", False)
+    scene.look_from(REPLAY_EYE)
     return scene
 
 
 def write_replay(result, path: str | Path, fps: float = 30.0) -> Path:
-    """Write the run's replay as one self-contained HTML file."""
+    """Write the run's replay as one self-contained HTML file (no server is started)."""
     scene = replay_scene(result, fps)
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(scene.vis.static_html())
+    path.write_text(scene.vis.window.html(f"harpy_wbc replay: {result.metrics['scenario']}"))
     return path
 
 
@@ -230,7 +289,7 @@ def pose_page(robot: HarpyModel, q: np.ndarray, path: str | Path, thrust=(0.0, 0
     scene.show(q, thrust, forces)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(scene.vis.static_html())
+    path.write_text(scene.vis.window.html())
     return path
 
 
