@@ -27,7 +27,9 @@ of ``--legs-only --directions -135,-90,-45,0,45,90,135,180 --times 3.0,3.075,3.1
 from __future__ import annotations
 
 import argparse
+import json
 import os
+from pathlib import Path
 from concurrent.futures import ProcessPoolExecutor
 
 from harpy_wbc import scenarios
@@ -78,6 +80,7 @@ def main() -> None:
     parser.add_argument("--speed", type=float, default=0.0, help="walking speed forward (m/s; 0: in place)")
     parser.add_argument("--estimator", action="store_true", help="the controller reads the estimated base state")
     parser.add_argument("--seeds", default="0", help="comma-separated seeds (the sensor noise's, with --estimator)")
+    parser.add_argument("--json", type=Path, default=None, help="also write the counts as JSON (for make results)")
     args = parser.parse_args()
     if args.deterministic:  # read by the workers' MpcConfig (harpy_wbc.mpc.lip_mpc.default_budget)
         os.environ["HARPY_WBC_MPC_BUDGET_S"] = "10"
@@ -101,6 +104,7 @@ def main() -> None:
         results = list(pool.map(_run, jobs))
     cases = len(directions) * len(times) * len(seeds)
     every, most = {}, {}
+    report = {"cases": cases, "rows": [], "every": {}, "most": {}}
     for fans in sides:
         label = ("fans on demand" if args.fans_on_demand else "fans and legs") if fans else "legs alone"
         every[fans] = most[fans] = 0.0
@@ -108,6 +112,7 @@ def main() -> None:
         for impulse in impulses[fans]:
             rows = [r for r in results if r[0] == fans and r[1] == impulse]
             ok = sum(r[4] for r in rows)
+            report["rows"].append({"side": label, "impulse_ns": impulse, "recovered": int(ok)})
             failed = [f"{d:+.0f} deg at {t} s" + (f" seed {seed}" if len(seeds) > 1 else "")
                       for _, _, d, t, recovered, _, _, seed in rows if not recovered]
             energy = sum(r[5] for r in rows) / len(rows) / 1000.0
@@ -121,6 +126,11 @@ def main() -> None:
                 every[fans] = impulse
             if most_so_far:
                 most[fans] = impulse
+    report["every"] = {("fans" if f else "legs"): v for f, v in every.items()}
+    report["most"] = {("fans" if f else "legs"): v for f, v in most.items()}
+    if args.json is not None:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps(report, indent=2) + "\n")
     if len(sides) < 2:
         return
     for name, table in (("in every case", every), ("in at least 3 of 4 cases", most)):

@@ -6,7 +6,11 @@
   [--plots DIR] [--log FILE.npz|.parquet|.rrd] [--check] [--quiet]``: run a scenario in closed loop;
   ``--json -`` prints the metrics JSON as the last line of stdout.
 
-Exit codes: 0 done; 1 a scenario failed under ``--check``; 2 bad input (unknown scenario or key, a value out
+* ``harpy-wbc sweep SCENARIO --grid KEY=START:STOP:N ... --out DIR`` (or ``--spec FILE.toml``): a campaign on Dask
+  into a Parquet table, resumed where it stopped; ``harpy-wbc report DIR``: its summary and success maps;
+  ``harpy-wbc check``: the reliability campaign (exit 1 when a bar is missed).
+
+Exit codes: 0 done; 1 a scenario failed under ``--check``, or ``check`` missed a bar; 2 bad input (unknown scenario or key, a value out
 of range, an event after the run's end, an output path that cannot be written, a malformed URDF), with one
 line naming it; 130 interrupted (Ctrl-C). Output paths are checked before the run; each output is written
 under a temporary name and renamed once all are written, so a failure leaves none half-written.
@@ -262,6 +266,73 @@ def _simulate(args, scenarios, overrides):
             view.close()
 
 
+def _cmd_sweep(args) -> int:
+    from harpy_wbc.campaigns.execute import execute
+    from harpy_wbc.campaigns.spec import Campaign, parse_axis, parse_range
+
+    if args.spec:
+        if args.scenario or args.grid or args.random or args.set:
+            raise ParameterError("--spec FILE holds the whole campaign: give no scenario, --grid, --random or --set with it")
+        campaign = Campaign.from_file(args.spec)
+        if args.seeds is not None:
+            campaign.seeds = args.seeds
+    else:
+        if not args.scenario:
+            raise ParameterError("sweep needs a scenario (or --spec FILE.toml)")
+        campaign = Campaign(scenario=args.scenario, fixed=parse_sets(args.set or []),
+                            grid=dict(parse_axis(g) for g in args.grid or []),
+                            random={k: (lo, hi) for k, lo, hi in (parse_range(r) for r in args.random or [])},
+                            samples=args.samples, seeds=args.seeds or 1, duration=args.duration,
+                            sample_seed=args.sample_seed)
+        campaign.check()
+    if not args.out.strip():
+        raise ParameterError("--out needs a directory name, got an empty one")
+    if args.workers is not None and args.workers < 1:
+        raise ParameterError(f"--workers must be at least 1, got {args.workers}")
+    counts = execute(campaign, args.out, scheduler=args.scheduler, workers=args.workers,
+                     deterministic=not args.wall_clock_budget, progress=not args.quiet)
+    if not args.quiet:
+        print(f"{counts['ran']} ran ({counts['failed']} failed or missed their criterion), "
+              f"{counts['total']} in the table: {args.out}")
+    return 0
+
+
+def _cmd_report(args) -> int:
+    from harpy_wbc.campaigns.report import report
+
+    text, pngs = report(args.directory, by=[k.strip() for k in args.by.split(",")] if args.by else None)
+    print(text)
+    for path in pngs:
+        print(f"wrote {path}")
+    return 0
+
+
+def _cmd_check(args) -> int:
+    from harpy_wbc.campaigns.check import check
+
+    if args.states < 1:
+        raise ParameterError(f"--states must be at least 1, got {args.states}")
+    if args.json and args.json != "-":
+        target = Outputs()
+        temporary = target.add("--json", args.json)
+    report = check(args.states, with_faults=not args.no_faults, scheduler=args.scheduler, workers=args.workers,
+                   cli_main=main)
+    if args.json == "-":
+        _write_json(report, "-")
+    else:
+        print(f"states tried {report['states_tried']}: {report['nan_outputs']} NaN outputs, "
+              f"{report['limit_violations']} limit violations, {report['exceptions']} exceptions")
+        print(f"bad inputs tried {report['inputs_tried']}: {report['inputs_refused']} refused by name")
+        print(f"faults injected {report['faults_injected']}: {report['faults_survived']} survived")
+        for line in report["failures"][:10]:
+            print(f"  {line}")
+        print("PASSED" if report["passed"] else "FAILED", f"in {report['wall_time_s']} s")
+        if args.json:
+            _write_json(report, str(temporary))
+            target.commit()
+    return 0 if report["passed"] else 1
+
+
 def _cmd_bench(args) -> int:
     from harpy_wbc.bench import run_bench
 
@@ -321,6 +392,33 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--quiet", action="store_true", help="no progress bar, no summary")
     run.add_argument("--view", action="store_true", help="open a meshcat server, print its URL, show the run live")
     run.set_defaults(func=_cmd_run)
+    sweep = sub.add_parser("sweep", help="run a campaign (grids, random draws, seeds) on Dask into a Parquet table")
+    sweep.add_argument("scenario", nargs="?", help="scenario name (or --spec FILE)")
+    sweep.add_argument("--spec", metavar="FILE.toml", help="a campaign written as a file (campaigns/*.toml)")
+    sweep.add_argument("--grid", action="append", metavar="KEY=START:STOP:N|V1,V2", help="a swept key (repeatable: a product)")
+    sweep.add_argument("--random", action="append", metavar="KEY=LO:HI", help="a key drawn uniformly, --samples times")
+    sweep.add_argument("--samples", type=int, default=1, help="random draws (default 1)")
+    sweep.add_argument("--sample-seed", type=int, default=0, help="seed of the random draws")
+    sweep.add_argument("--seeds", type=int, default=None, help="seeds 0..K-1 of each run (the sensor noise's)")
+    sweep.add_argument("--set", action="append", metavar="KEY=VALUE", help="a fixed key (repeatable)")
+    sweep.add_argument("--duration", type=float, metavar="S", help="simulated time of each run (s)")
+    sweep.add_argument("--out", required=True, metavar="DIR", help="the results table's directory (resumed if it exists)")
+    sweep.add_argument("--scheduler", metavar="ADDRESS", help="a running Dask scheduler (tcp://host:port); default: a local cluster")
+    sweep.add_argument("--workers", type=int, help="local worker processes (default: one per core)")
+    sweep.add_argument("--wall-clock-budget", action="store_true", help="the MPC's 10 ms wall-clock budget (default: none cut short)")
+    sweep.add_argument("--quiet", action="store_true", help="no progress bar, no summary")
+    sweep.set_defaults(func=_cmd_sweep)
+    rep = sub.add_parser("report", help="summarize a campaign's table: success by key, medians, success maps (PNG)")
+    rep.add_argument("directory", help="the sweep's --out directory")
+    rep.add_argument("--by", metavar="KEY[,KEY]", help="also a table over these keys together")
+    rep.set_defaults(func=_cmd_report)
+    chk = sub.add_parser("check", help="the reliability campaign: fuzzed states, bad inputs, faults in closed loop")
+    chk.add_argument("--json", metavar="FILE", help="write the counts as JSON ('-': print only JSON)")
+    chk.add_argument("--states", type=int, default=400, help="fuzzed states per controller (3 controllers; default 400)")
+    chk.add_argument("--no-faults", action="store_true", help="skip the closed-loop faults (minutes)")
+    chk.add_argument("--scheduler", metavar="ADDRESS", help="a running Dask scheduler for the faults' runs")
+    chk.add_argument("--workers", type=int, help="local worker processes (default: one per core)")
+    chk.set_defaults(func=_cmd_check)
     bench = sub.add_parser("bench", help="time the controllers (whole-body QP tick, peers)")
     bench.add_argument("--json", metavar="FILE", help="write the figures as JSON ('-': print only JSON)")
     bench.add_argument("--ticks", type=int, default=3000, help="ticks to time (default 3000)")
