@@ -32,26 +32,28 @@ nav:
   - Install: install.md
   - First replay: quickstart.md
   - Concepts:
+      - The stack: stack.md
       - The robot model: robot_model.md
       - Kinematics: kinematics.md
-      - Gait, estimation, capture point: gait.md
+      - The thesis's pipeline: gait.md
       - The simulated plant: plant.md
       - The base-state estimator: estimator.md
       - The whole-body QP and the ERG: wbc.md
-      - The thruster-augmented LIP and its MPC: mpc.md
+      - The LIP and its MPC: mpc.md
       - "Locomotion: MPC -> walker -> QP": locomotion.md
-      - Visual checks: visual.md
+      - Replays, logs and plots: visual.md
   - Scenarios:
       - drop-walk: scenarios/drop-walk.md
       - trot-capture: scenarios/trot-capture.md
       - stand: scenarios/stand.md
-      - Locomotion results: scenarios/locomotion.md
       - walk: scenarios/walk.md
       - slope: scenarios/slope.md
       - jump: scenarios/jump.md
       - push: scenarios/push.md
       - lunar: scenarios/lunar.md
       - thruster-failure: scenarios/thruster-failure.md
+  - Campaigns: campaigns.md
+  - Results: results.md
   - Command line and metrics: cli.md
   - Benchmarks: bench.md
   - API reference: api.md

@@ -20,6 +20,7 @@ RUNS = {  # name: (scenario, overrides, duration or None for the scenario's own)
     "trot-capture": ("trot-capture", {"push_ns": 1.5}, None),
     "stand": ("stand", {"push_ns": 2.0}, None),
     "walk": ("walk", {"speed": 0.5}, 8.0),
+    "walk-estimator": ("walk", {"speed": 0.5, "estimator": True}, 6.0),
     "slope": ("slope", {"slope_deg": 30.0}, None),
     "jump": ("jump", {"obstacle_height_m": 1.0}, None),
     "push": ("push", {"impulse_ns": 3.0}, None),
@@ -70,13 +71,48 @@ def slope_snapshots(result, directory: Path) -> None:
               camera=(-0.6, -2.0, 0.5))  # from the side and downhill: uphill the camera would be inside the slope
 
 
+def replay_moments(page: Path, directory: Path, moments) -> None:
+    """Pictures of a replay at ``moments`` (s): directory/replay_Ts.png."""
+    from harpy_wbc.viz.browser import chromium_path, screenshot
+
+    if chromium_path() is None:
+        print("replay pictures skipped: no chromium")
+        return
+    for t in moments:
+        screenshot(page, directory / f"replay_{t:.1f}s.png", width=800, height=500, moment=t)
+
+
+def robot_picture(directory: Path) -> None:
+    """The standing robot from the front (docs/figures/robot/front.png)."""
+    from harpy_wbc import load_harpy
+    from harpy_wbc.viz.browser import chromium_path, screenshot
+    from harpy_wbc.viz.replay import pose_page
+
+    if chromium_path() is None:
+        return
+    robot = load_harpy()
+    directory.mkdir(parents=True, exist_ok=True)
+    page = pose_page(robot, robot.q_neutral, directory / "front.html", thrust=(12.0, 12.0), eye=[1.4, 0.5, 0.5])
+    screenshot(page, directory / "front.png", width=700, height=500)
+    page.unlink()
+
+
 def main(names) -> int:
+    if not names:
+        robot_picture(DOCS / "figures" / "robot")
     for name in names or RUNS:
         scenario, overrides, duration = RUNS[name]
         result = scenarios.run(scenario, overrides, duration=duration)
         write_plots(result, DOCS / "figures" / name)
+        page = DOCS / "replays" / f"{name}.html"
+        if name == "walk-estimator":
+            page = DOCS / "figures" / name / "replay.html"
         with contextlib.redirect_stdout(io.StringIO()):
-            write_replay(result, DOCS / "replays" / f"{name}.html")
+            write_replay(result, page)
+        if name == "walk":
+            replay_moments(page, DOCS / "figures" / name, (1.0, 2.0))
+        if name == "walk-estimator":
+            page.unlink()
         metrics = {k: v for k, v in result.metrics.items() if k not in ("wall_time_s", "realtime_factor", "controller_tick_us")}
         (DOCS / "figures" / name / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
         if name == "jump":
