@@ -41,6 +41,8 @@ results: $(BIN)/.installed
 	HARPY_WBC_MPC_BUDGET_S=10 $(BIN)/python benchmarks/locomotion_goals.py --json out/locomotion_goals.json
 	$(BIN)/python benchmarks/push_ratio.py --deterministic --json out/push_ratio.json
 	$(BIN)/harpy-wbc sweep push --grid impulse_ns=2,4,6 --grid direction_deg=-90,0,90,180 --duration 7 --out out/campaign_pushes
+	$(BIN)/harpy-wbc sweep --spec campaigns/single_faults.toml --out out/single_faults
+	$(BIN)/harpy-wbc sweep --spec campaigns/robustness.toml --out out/robustness
 	$(BIN)/python scripts/make_results.py
 	$(BIN)/python scripts/make_doc_figures.py
 

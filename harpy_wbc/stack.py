@@ -2,6 +2,8 @@
 
     measurement -> estimator -> robot state -> planner -> governor -> whole-body QP -> command
 
+* **Measurement gate** (:class:`~harpy_wbc.estimation.measurement_gate.MeasurementGate`): a non-finite or
+  impossible sample is replaced by the last good one, so none reaches a filter, an observer or a plan.
 * **Estimator** (:class:`Estimator`): the base's pose and twist from what the robot senses (None: the plant's
   state, as a simulator gives it), e.g. :class:`~harpy_wbc.estimation.base_state.BaseStateEstimator`. It is told
   the contacts the last tick planned.
@@ -25,6 +27,7 @@ from typing import Protocol
 
 import numpy as np
 
+from harpy_wbc.estimation.measurement_gate import MeasurementGate
 from harpy_wbc.model.robot import HarpyModel
 from harpy_wbc.types import Command, Measurement
 from harpy_wbc.wbc.controller import FanMonitor, WholeBodyQp
@@ -72,6 +75,7 @@ class WbcController:
         self.estimator = estimator
         self.reference = reference
         self.governor = governor
+        self.gate = MeasurementGate(robot)  # no non-finite or impossible sample reaches a filter or a plan
         self.qp = WholeBodyQp(robot, config, solver=solver, native=native)
         self.state = RobotState(robot, native=native)
         self.fans = FanMonitor(self.qp.builder.beta)
@@ -99,6 +103,7 @@ class WbcController:
 
     def __call__(self, m: Measurement) -> Command:
         t0 = perf_counter()
+        m = self.gate(m)
         if self.estimator is not None:
             q, v = self.estimator(m, self.contact_plan)
             self.estimate = (m.t, q, v)

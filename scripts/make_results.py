@@ -56,6 +56,54 @@ def campaign_section(directory: Path) -> list[str]:
             success_table(rows, ["impulse_ns", "direction_deg"]), ""]
 
 
+FAULT_KEYS = ("drive_friction_nm", "friction_comp_nm", "fan_lag_s", "latency_ms", "payload_kg", "mu", "estimator",
+              "imu_tilt_bias_deg", "gyro_bias_rad_s", "imu_stale_ms", "nan_at_s")
+
+
+def faults_section(directory: Path) -> list[str]:
+    """Each imperfection alone (campaigns/single_faults.toml), with and without the controller's answer."""
+    from harpy_wbc.campaigns.table import read_table
+    from harpy_wbc.scenarios import get_scenario
+
+    defaults = get_scenario("walk").resolve({})
+    rows = []
+    for r in sorted(read_table(directory).to_pylist(), key=lambda r: r["run_key"]):
+        changed = [f"{k}={r['param_' + k]:g}" if not isinstance(r["param_" + k], bool) else f"{k}=on"
+                   for k in FAULT_KEYS if r.get("param_" + k) != defaults[k]]
+        verdict = _verdict({"success": r["success"], "fell": r["fell"], "fall_time_s": r["fall_time_s"],
+                            "error": r["error"]})
+        rows.append([", ".join(changed) or "the ideal plant", verdict, r.get("mean_speed_mps"),
+                     _mm(r.get("max_foot_slip_m")), r.get("rejected_samples")])
+    rows.sort(key=lambda row: row[0])
+    return ["## The robot as it is", "", "`harpy-wbc sweep --spec campaigns/single_faults.toml`: walking at 0.5 m/s for"
+            " 20 s with each imperfection alone ([the plant](plant.md#the-robot-as-it-is)).", "",
+            _table(["plant and controller", "success", "mean speed (m/s)", "max slip (mm)", "samples rejected"], rows), ""]
+
+
+def robustness_section(directory: Path) -> list[str]:
+    """The randomized campaign (campaigns/robustness.toml): success rate and its map."""
+    import shutil
+
+    from harpy_wbc.campaigns.report import report, success_table, swept
+    from harpy_wbc.campaigns.table import read_table
+
+    rows = read_table(directory).to_pylist()
+    _, pngs = report(directory)
+    figures = ROOT / "docs" / "figures" / "campaigns"
+    figures.mkdir(parents=True, exist_ok=True)
+    for png in pngs:
+        shutil.copy(png, figures / f"robustness_{png.name}")
+    ok = sum(bool(r["success"]) and r["error"] is None for r in rows)
+    keys = swept(rows)
+    out = ["## Randomized robustness", "", f"`harpy-wbc sweep --spec campaigns/robustness.toml`: {len(rows)} walks at"
+           f" 0.5 m/s (10 s) on the estimate, the plant drawn at random; {ok} succeeded ({ok / len(rows):.0%}).", ""]
+    for key in keys:
+        out += [success_table(rows, [key]), ""]
+    if len(keys) >= 2:
+        out += [f"![each run over {keys[0]} and {keys[1]}](figures/campaigns/robustness_success_{keys[0]}_{keys[1]}.png)", ""]
+    return out
+
+
 def render(goals: dict, push: dict | None) -> str:
     runs = goals["runs"]
 
@@ -112,6 +160,10 @@ def render(goals: dict, push: dict | None) -> str:
     campaign = ROOT / "out" / "campaign_pushes"
     if (campaign / "runs").is_dir():
         out += campaign_section(campaign)
+    if (ROOT / "out" / "single_faults" / "runs").is_dir():
+        out += faults_section(ROOT / "out" / "single_faults")
+    if (ROOT / "out" / "robustness" / "runs").is_dir():
+        out += robustness_section(ROOT / "out" / "robustness")
     return "\n".join(out)
 
 

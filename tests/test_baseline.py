@@ -29,4 +29,4 @@ def test_commands_stay_in_range_and_speed_under_random_measurements(robot):
             assert np.max(np.abs(cmd.joint_position - previous)) <= robot.params.drive.max_velocity * 0.002 + 1e-12
         assert np.all(cmd.thrust >= 0.0) and np.all(cmd.thrust <= robot.params.thruster.max_thrust)
         previous = cmd.joint_position.copy()
-    assert ctl.imu_dropouts == 21
+    assert ctl.gate.rejected == 21  # each dropped sample is caught (the first, with nothing to hold yet, by the filter)

@@ -40,11 +40,30 @@ def _ok(row) -> bool:
     return bool(row.get("success")) and row.get("error") is None
 
 
+MAX_LEVELS = 8  # a key with more values than this (random draws) is binned into BINS ranges
+BINS = 4
+
+
+def _levels(rows: list[dict], key: str):
+    """A function giving each row's level of ``key``: its value, or its range among BINS equal ranges."""
+    values = [r.get(f"param_{key}") for r in rows]
+    numbers = [v for v in values if isinstance(v, (int, float)) and not isinstance(v, bool)]
+    if len(set(values)) <= MAX_LEVELS or len(numbers) != len(values):
+        return lambda r: r.get(f"param_{key}")
+    edges = np.linspace(min(numbers), max(numbers), BINS + 1)
+
+    def level(r):
+        i = min(int(np.searchsorted(edges, r.get(f"param_{key}"), side="right")) - 1, BINS - 1)
+        return f"{edges[i]:.3g} .. {edges[i + 1]:.3g}"
+    return level
+
+
 def success_table(rows: list[dict], keys: list[str]) -> str:
-    """Markdown: runs and successes for each combination of ``keys``' values."""
+    """Markdown: runs and successes for each combination of ``keys``' values (random draws binned in ranges)."""
     groups: dict = {}
+    levels = [_levels(rows, k) for k in keys]
     for row in rows:
-        groups.setdefault(tuple(row.get(f"param_{k}") for k in keys), []).append(row)
+        groups.setdefault(tuple(level(row) for level in levels), []).append(row)
     lines = ["| " + " | ".join(keys) + " | runs | success | rate |", "|" + "---|" * (len(keys) + 3)]
     for combo in sorted(groups, key=lambda c: tuple((v is None, v if not isinstance(v, str) else 0, str(v)) for v in c)):
         group = groups[combo]
@@ -64,12 +83,38 @@ def medians(rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
-def success_map(rows: list[dict], x: str, y: str, path: Path) -> Path:
-    """A PNG of the success rate over two keys' values (each cell: successes / runs)."""
+def success_scatter(rows: list[dict], x: str, y: str, path: Path) -> Path:
+    """A PNG of each run at its two keys' values, green where it succeeded, red where it did not."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(5.5, 4.2))
+    for ok, color, label in ((True, "tab:green", "success"), (False, "tab:red", "failed")):
+        pts = [(r[f"param_{x}"], r[f"param_{y}"]) for r in rows if _ok(r) == ok]
+        if pts:
+            ax.scatter(*zip(*pts), c=color, s=22, label=f"{label} ({len(pts)})")
+    ax.set_xlabel(x)
+    ax.set_ylabel(y)
+    ax.set_title(f"{rows[0]['scenario']}: each run over {x} and {y}", fontsize=10)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def success_map(rows: list[dict], x: str, y: str, path: Path) -> Path:
+    """A PNG of the success rate over two keys' values (each cell: successes / runs); random draws: a scatter."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    if any(len({r.get(f"param_{k}") for r in rows}) > MAX_LEVELS for k in (x, y)):
+        return success_scatter(rows, x, y, path)
 
     xs = sorted({r.get(f"param_{x}") for r in rows}, key=lambda v: (isinstance(v, str), v))
     ys = sorted({r.get(f"param_{y}") for r in rows}, key=lambda v: (isinstance(v, str), v))

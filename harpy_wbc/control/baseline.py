@@ -31,6 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from harpy_wbc.estimation.measurement_gate import MeasurementGate
 from harpy_wbc.errors import HarpyError, ParameterError
 from harpy_wbc.estimation.imu_filter import ImuFilter
 from harpy_wbc.gait.schedule import GaitSchedule, walk
@@ -117,6 +118,7 @@ class ThesisBaselineController:
 
     def __init__(self, robot: HarpyModel, config: BaselineConfig | None = None, dt: float = 0.002):
         self.robot = robot
+        self.gate = MeasurementGate(robot)  # no non-finite or impossible sample reaches the filters
         self.config = config or BaselineConfig(gait=walk())
         self.dt = dt
         p = robot.params
@@ -183,6 +185,7 @@ class ThesisBaselineController:
 
     def __call__(self, m: Measurement) -> Command:
         cfg = self.config
+        m = self.gate(m)
         rpy, gyro = np.asarray(m.imu_rpy, float), np.asarray(m.imu_gyro, float)
         if not (np.all(np.isfinite(rpy)) and np.all(np.isfinite(gyro))):
             # a dropped IMU sample: hold the filters' last output rather than feed NaN through the chain

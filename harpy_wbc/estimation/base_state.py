@@ -87,6 +87,8 @@ class EstimatorConfig:
             as airborne (16.3: the chi-square test of 3 degrees of freedom at 99.9 %).
         loaded_spring: m, an ankle spring compressed past this is loaded: its foot is down whatever the test says.
         relock_time: s, planned feet all rejected this long are accepted again (longer than a hop).
+        gyro_bias_time_constant: s, how fast the gyro's bias is learnt from the attitude innovation (an integral on it,
+            as Mahony's filter has; 0: no bias estimate).
         flight_time: s, with no foot down this long the robot has flown: the first feet planned down after it count
             only once their springs are loaded (a jump's walker lands a foot by its estimated clearance, which has
             drifted in the flight, and after it the velocity's variance lets an airborne foot pass the test).
@@ -105,8 +107,12 @@ class EstimatorConfig:
     loaded_spring: float = 0.001
     relock_time: float = 0.2
     flight_time: float = 0.3
+    gyro_bias_time_constant: float = 2.0
 
     def __post_init__(self):
+        if not (isinstance(self.gyro_bias_time_constant, (int, float)) and self.gyro_bias_time_constant >= 0.0):
+            raise ParameterError(f"EstimatorConfig.gyro_bias_time_constant must be >= 0 s (0: no bias estimate), "
+                                 f"got {self.gyro_bias_time_constant!r}")
         for name in ("attitude_time_constant", "spike_gate", "accel_noise", "position_walk", "foot_walk",
                      "kinematics_noise", "slip_noise", "ground_noise", "contact_gate", "loaded_spring", "relock_time",
                      "flight_time"):
@@ -178,6 +184,7 @@ class BaseStateEstimator:
         self._ground_at: list = [None, None]  # per foot: (x, y, its sphere centre's height there), while it stays put
         self._gated = 0
         self._started = False
+        self.gyro_bias = np.zeros(3)  # rad/s, base frame: the gyro's estimated bias
 
     # ------------------------------------------------------------------------------------------------
     def reset(self, q: np.ndarray, v: np.ndarray | None = None) -> None:
@@ -193,6 +200,7 @@ class BaseStateEstimator:
             self.x[6 + 3 * i:9 + 3 * i] = self.x[0:3] + rel[i]
         self.P = np.eye(12) * 1e-6
         self.spikes, self._gated, self._started = 0, 0, True
+        self.gyro_bias = np.zeros(3)
         self.contacts_rejected, self._all_rejected_since, self._time = 0, None, 0.0
         self._ground_at, self._ticks, self._last_down = [None, None], 0, 0.0
 
@@ -227,7 +235,7 @@ class BaseStateEstimator:
 
     def _attitude(self, rpy: np.ndarray, gyro: np.ndarray) -> None:
         c = self.config
-        R = self.rotation @ pin.exp3(gyro * self.dt)
+        R = self.rotation @ pin.exp3((gyro - self.gyro_bias) * self.dt)
         measured = pin.rpy.rpyToMatrix(*rpy)
         e = pin.log3(R.T @ measured)
         error = math.sqrt(float(e @ e))
@@ -238,6 +246,8 @@ class BaseStateEstimator:
             R, self._gated = measured, 0
         else:
             R, self._gated = R @ pin.exp3(e * min(1.0, self.dt / c.attitude_time_constant)), 0
+            if c.gyro_bias_time_constant > 0:  # a lasting innovation is the gyro's bias: integrate it out
+                self.gyro_bias = self.gyro_bias - e * (self.dt / (c.attitude_time_constant * c.gyro_bias_time_constant))
         self._ticks += 1
         if self._ticks % 256 == 0:  # keep it a rotation (products of exp3 drift by about 1e-16 a tick)
             R = pin.Quaternion(R).normalized().toRotationMatrix()
@@ -267,7 +277,7 @@ class BaseStateEstimator:
         R = self.rotation
         q = np.asarray(q, dtype=float)
         v = np.asarray(v, dtype=float).copy()
-        v[3:6] = gyro
+        v[3:6] = gyro - self.gyro_bias
         rel, vel = self._feet(q, v)
 
         # predict

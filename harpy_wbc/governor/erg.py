@@ -124,6 +124,8 @@ class ComGovernor:
         r = self.admissible(np.asarray(refs.com, dtype=float), state, refs).tolist()
         delta = self.safety_margin(state)
         self.margin = delta
+        if not (math.isfinite(delta) and all(math.isfinite(x) for x in r)):
+            delta, r = 0.0, self.v.tolist()  # a non-finite margin or target: the reference holds (no NaN in its state)
         v = self.v.tolist()
         diff = [a - b for a, b in zip(r, v)]
         step = self.dt * max(delta, 0.0) / max(math.sqrt(sum(d * d for d in diff)), self.eta)

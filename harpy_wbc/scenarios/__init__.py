@@ -36,6 +36,8 @@ def run(name: str, overrides: dict | None = None, duration: float | None = None,
     result = run_setup(setup, name, params, duration, seed, progress, observer)
     m = result.metrics
     m["events_not_reached"] = missed  # events at their default times after the run's end: they did not happen
+    gate = getattr(setup.controller, "gate", None)
+    m["rejected_samples"] = gate.rejected if gate is not None else None  # measurements the gate replaced
     m["failure_reason"] = failure_reason(m, scenario)
     m["provenance"] = provenance(setup)
     return result

@@ -155,6 +155,45 @@ class Scenario:
         return missed
 
 
+NAN_KEY = Key("nan_at_s", 0.0, "one measurement at this time is all NaN, a sensor glitch (s; 0: none)", 0.0, 60.0,
+              event=True)
+
+
+# the robot as it is: each a plant setting unknown to the controller (harpy_wbc.sim.plant.PlantConfig); 0 is ideal
+PLANT_KEYS = (
+    Key("drive_friction_nm", 0.0, "Coulomb friction in each leg drive (N m; the thesis's drive back-drives at 1.3)", 0.0, 8.5),
+    Key("fan_lag_s", 0.0, "the fans' spin-up time constant in the plant (s; 0: the parameter file's 0.1 s, which the "
+        "controller assumes)", 0.0, 1.0),
+    Key("latency_ms", 0.0, "sensing to actuation (ms, whole control periods)", 0.0, 100.0),
+    Key("imu_tilt_bias_deg", 0.0, "a constant bias on the IMU's roll and pitch (deg)", -20.0, 20.0),
+    Key("gyro_bias_rad_s", 0.0, "a constant bias on each gyro axis (rad/s)", -1.0, 1.0),
+    Key("accel_bias_mps2", 0.0, "a constant bias on each accelerometer axis (m/s^2)", -5.0, 5.0),
+    Key("imu_stale_ms", 0.0, "from 1 s on, every 2 s the IMU holds its last value this long (ms)", 0.0, 1000.0),
+    Key("payload_kg", 0.0, "a mass on the base, unknown to the controller (kg)", 0.0, 4.0),
+    Key("mu", 0.0, "the ground's friction coefficient (0: the parameter file's 0.7, which the controller assumes)", 0.0, 3.0),
+    Key("friction_comp_nm", 0.0, "the controller's belief of the drives' Coulomb friction, fed forward (N m; 0: none)",
+        0.0, 4.0),
+)
+
+
+def plant_settings(params: dict) -> dict:
+    """The :class:`~harpy_wbc.sim.plant.PlantConfig` settings of the :data:`PLANT_KEYS` in ``params``."""
+    out = {name: float(params[name]) for name in ("drive_friction_nm", "latency_ms", "imu_tilt_bias_deg",
+                                                  "gyro_bias_rad_s", "accel_bias_mps2", "imu_stale_ms", "payload_kg")
+           if name in params}
+    if params.get("fan_lag_s", 0.0) > 0:
+        out["thruster_time_constant"] = float(params["fan_lag_s"])
+    if params.get("mu", 0.0) > 0:
+        out["mu"] = float(params["mu"])
+    return out
+
+
+def nan_time(params: dict) -> float | None:
+    """The plant's ``nan_at_s`` from the scenario key (0: none)."""
+    value = params.get("nan_at_s", 0.0)
+    return float(value) if value and value > 0 else None
+
+
 def push_keys(push_ns: float, push_time: float, direction_deg: float) -> tuple[Key, ...]:
     """The keys of a push on the base, with the scenario's defaults."""
     return (

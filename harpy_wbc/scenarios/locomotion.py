@@ -25,7 +25,7 @@ from harpy_wbc.locomotion.slope_push import push_angle, push_collective_fraction
 from harpy_wbc.locomotion.walker import Walker, WalkerConfig
 from harpy_wbc.locomotion.walking_controller import StandPhaseGovernor, WalkingController
 from harpy_wbc.model.robot import load_harpy
-from harpy_wbc.scenarios.base import Key, Scenario, ScenarioSetup
+from harpy_wbc.scenarios.base import NAN_KEY, PLANT_KEYS, Key, Scenario, ScenarioSetup, nan_time, plant_settings
 from harpy_wbc.sim.imu import ImuNoise
 from harpy_wbc.sim.plant import HarpyPlant, PlantConfig
 from harpy_wbc.world.terrain import Terrain
@@ -63,7 +63,8 @@ def walking_setup(params: dict, seed: int, *, terrain: Terrain | None = None, wa
     estimate = bool(params.get("estimator", False))
     # the simulator's state needs no sensor; the estimator reads a noisy IMU (its noise is then what the seed sets)
     plant = HarpyPlant(PlantConfig(drive_mode="torque", terrain=terrain or Terrain(),
-                                   imu_noise=ImuNoise() if estimate else ImuNoise.perfect(), seed=seed), robot)
+                                   imu_noise=ImuNoise() if estimate else ImuNoise.perfect(), seed=seed,
+                                   nan_at_s=nan_time(params), **plant_settings(params)), robot)
     q0 = robot.q_neutral.copy()
     q0[3:7] = [0.0, 0.0, math.sin(0.5 * start_yaw), math.cos(0.5 * start_yaw)]  # (x, y, z, w), about the world's z
     plant.reset(q0)
@@ -76,6 +77,7 @@ def walking_setup(params: dict, seed: int, *, terrain: Terrain | None = None, wa
     walk = make_walker(robot, walker_config, terrain=plant.config.terrain)
     cap = min(1.0, (relief_thrust + thrust_share * robot.mass * planner_gravity) / weight + 0.1)
     config = WbcConfig(dt=plant.config.control_dt, max_thrust_fraction=cap if thrusters else 0.0, use_thrusters=thrusters,
+                       drive_friction_comp_nm=float(params.get("friction_comp_nm", 0.0)),
                        min_collective_thrust=relief_thrust)
     config.weights["thrust_net_horizontal"] = net_horizontal_weight
     config.weights["thrust_effort"] = 1.0  # the fans cost about 0.5 kW at 10 N: ask the legs first
@@ -166,6 +168,8 @@ WALK = Scenario(
         Key("fans_sleep_after_s", 0.0, "with fans_on_demand: once woken, the fans wind down and sleep again after this "
             "long calm (s; 0: they stay awake; metrics fans_awake_s, fan_wakes)", 0.0, 10.0),
         ESTIMATOR_KEY,
+        NAN_KEY,
+        *PLANT_KEYS,
     ),
     build=build_walk,
     duration=20.0,
@@ -239,6 +243,10 @@ def build_push(params: dict, seed: int) -> ScenarioSetup:
         return m["recovered"]
 
     walker = {"speed": params["speed"], **_legs_first("push", params)}
+    if params["swing_time"] > 0:  # a gait of a campaign's (0: the gait's own)
+        walker["swing_time"] = params["swing_time"]
+    if params["yaw_rate_gain"] > 0:
+        walker["yaw_rate_gain"] = params["yaw_rate_gain"]
 
     setup = walking_setup(params, seed, walker=walker, thrusters=params["thrusters"], success=success, extra=extra)
     if params["impulse_ns"] > 0:
@@ -261,7 +269,11 @@ PUSH = Scenario(
             "the push, then the fans too (metric fans_woken_s)"),
         Key("fans_sleep_after_s", 0.0, "with fans_on_demand: once woken, the fans wind down and sleep again after this "
             "long calm (s; 0: they stay awake; metrics fans_awake_s, fan_wakes)", 0.0, 10.0),
+        Key("swing_time", 0.0, "duration of a swing (s; 0: the gait's own, 0.21 s in place)", 0.0, 0.6),
+        Key("yaw_rate_gain", 0.0, "stepping, steer the yaw by this rate gain (1/s; 0: the orientation PD)", 0.0, 20.0),
         ESTIMATOR_KEY,
+        NAN_KEY,
+        *PLANT_KEYS,
     ),
     build=build_push,
     duration=7.0,
@@ -302,6 +314,8 @@ LUNAR = Scenario(
         Key("gravity_fraction", 0.17, "gravity left for the legs to carry (0.17: the LLRV cancelled 83 %)", 0.1, 1.0),
         Key("speed", 0.2, "commanded walking speed (m/s)", 0.0, 1.0),
         ESTIMATOR_KEY,
+        NAN_KEY,
+        *PLANT_KEYS,
     ),
     build=build_lunar,
     duration=10.0,
@@ -352,6 +366,8 @@ THRUSTER_FAILURE = Scenario(
         Key("other_fan_ramp_s", 0.3, "the other fan winds down over this (s) while walking on (0 keeps it); standing, "
             "its gimbal is used again", 0.0, 10.0),
         ESTIMATOR_KEY,
+        NAN_KEY,
+        *PLANT_KEYS,
     ),
     build=build_failure,
     duration=10.0,
@@ -402,6 +418,8 @@ SLOPE = Scenario(
         Key("push_margin_deg", 8.0, "the feet's force is kept this far inside the friction pyramid's angle; the fans "
             "push uphill for the rest (see fan_push_deg in the metrics)", 0.0, 20.0),
         ESTIMATOR_KEY,
+        NAN_KEY,
+        *PLANT_KEYS,
     ),
     build=build_slope,
     duration=14.0,
@@ -462,6 +480,8 @@ JUMP = Scenario(
         Key("flight_time", 2.4, "time from lift-off to landing (s)", 0.6, 4.0),
         Key("speed", 0.3, "walking speed before and after (m/s)", 0.1, 1.0),
         ESTIMATOR_KEY,
+        NAN_KEY,
+        *PLANT_KEYS,
     ),
     build=build_jump,
     duration=10.0,

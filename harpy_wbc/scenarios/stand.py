@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from harpy_wbc.model.robot import load_harpy
-from harpy_wbc.scenarios.base import Key, Scenario, ScenarioSetup, apply_push, push_keys
+from harpy_wbc.scenarios.base import NAN_KEY, Key, Scenario, ScenarioSetup, apply_push, nan_time, push_keys
 from harpy_wbc.sim.imu import ImuNoise
 from harpy_wbc.sim.plant import HarpyPlant, PlantConfig
 from harpy_wbc.stack import WbcController
@@ -24,7 +24,8 @@ from harpy_wbc.wbc.state import RobotState
 
 def build_stand(params: dict, seed: int) -> ScenarioSetup:
     robot = load_harpy()
-    plant = HarpyPlant(PlantConfig(drive_mode="torque", imu_noise=ImuNoise.perfect(), seed=seed), robot)
+    plant = HarpyPlant(PlantConfig(drive_mode="torque", imu_noise=ImuNoise.perfect(), seed=seed,
+                                   nan_at_s=nan_time(params)), robot)
     m = plant.reset()
     state = RobotState(robot).update(m.q, m.v)
     config = WbcConfig(dt=plant.config.control_dt, friction_margin=params["friction_margin"],
@@ -60,6 +61,7 @@ STAND = Scenario(
     summary="torque-controlled standing under the whole-body QP, a push, thrust helping where feet cannot",
     keys=(
         *push_keys(1.0, 1.0, 0.0),
+        NAN_KEY,
         Key("gimbal", True, "let the QP tilt the fans (pitch gimbal, +/-0.5 rad)"),
         Key("governor", True, "the ERG governor filters the CoM reference"),
         Key("friction_margin", 0.1, "fraction of the friction cone kept in reserve", 0.0, 0.9),

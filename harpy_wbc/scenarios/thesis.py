@@ -17,7 +17,7 @@ from harpy_wbc.gait.schedule import GaitSchedule
 from harpy_wbc.kinematics.leg import leg_ik
 from harpy_wbc.world.constants import SIDES
 from harpy_wbc.model.robot import load_harpy
-from harpy_wbc.scenarios.base import Key, Scenario, ScenarioSetup, apply_push, push_keys
+from harpy_wbc.scenarios.base import NAN_KEY, Key, Scenario, ScenarioSetup, apply_push, nan_time, push_keys
 from harpy_wbc.sim.imu import ImuNoise
 from harpy_wbc.sim.plant import HarpyPlant, PlantConfig
 
@@ -32,6 +32,7 @@ _COMMON = (
     Key("roll_kd", 30.0, "roll PID derivative gain (N s/rad)", 0.0, 500.0),
     Key("imu_noise", True, "IMU noise and spikes as the thesis saw them"),
     Key("capture_gain", 1.0, "scale of the capture offset (1 = the LIP's capture point)", 0.0, 3.0),
+    NAN_KEY,
 )
 
 
@@ -43,7 +44,7 @@ def _capture_key(default: str) -> Key:
 def _setup(params: dict, seed: int, gait: GaitSchedule, base_height: float,
            robot) -> tuple[HarpyPlant, ThesisBaselineController]:
     noise = ImuNoise() if params["imu_noise"] else ImuNoise.perfect()
-    plant = HarpyPlant(PlantConfig(gantry=params["gantry"], imu_noise=noise, seed=seed), robot)
+    plant = HarpyPlant(PlantConfig(gantry=params["gantry"], imu_noise=noise, seed=seed, nan_at_s=nan_time(params)), robot)
     config = BaselineConfig(gait=gait, leg_length=params["leg_length"], collective_n=params["collective_n"],
                             roll_kp=params["roll_kp"], roll_kd=params["roll_kd"],
                             capture_source=params["capture_source"], capture_gain=params["capture_gain"])

@@ -65,6 +65,16 @@ class PlantConfig:
             1 .. 1000. MuJoCo's default of 1 lets a foot loaded below its friction limit creep like a viscous
             contact (measured on the gantry: 6 mm/s at 0.29 of the limit, 13 mm/s at 0.57); 100, MuJoCo Menagerie's
             legged robots' value, holds it to 0.2 mm/s without changing the friction coefficient.
+        nan_at_s: one measurement, the first at or after this time (s), is all NaN: a sensor glitch (None: none).
+        drive_friction_nm: Coulomb friction in each leg drive (N m; MuJoCo's ``frictionloss``), unknown to the
+            controller; the thesis's harmonic drive back-drives at ``drive.backdrive_torque`` (1.3 N m).
+        latency_ms: sensing to actuation (ms, whole control periods): each command acts this much later.
+        imu_tilt_bias_deg: a constant bias on the IMU's roll and pitch (deg).
+        gyro_bias_rad_s: a constant bias on each gyro axis (rad/s).
+        accel_bias_mps2: a constant bias on each accelerometer axis (m/s^2).
+        imu_stale_ms: from 1 s on, every 2 s the IMU (angles, rates, accelerometer) holds its last value this long (ms).
+        payload_kg: a mass on the base at its origin, unknown to the controller (kg).
+        mu: the ground's friction coefficient (None: the parameter file's, which the controller assumes).
     """
 
     physics_dt: float = 0.001
@@ -78,6 +88,15 @@ class PlantConfig:
     thruster_time_constant: float | None = None
     seed: int = 0
     impratio: float = 100.0
+    nan_at_s: float | None = None
+    drive_friction_nm: float = 0.0
+    latency_ms: float = 0.0
+    imu_tilt_bias_deg: float = 0.0
+    gyro_bias_rad_s: float = 0.0
+    accel_bias_mps2: float = 0.0
+    imu_stale_ms: float = 0.0
+    payload_kg: float = 0.0
+    mu: float | None = None
 
     def __post_init__(self):
         if not 0.0005 <= self.physics_dt <= 0.002:
@@ -89,6 +108,16 @@ class PlantConfig:
             raise ParameterError(f"drive_mode must be one of {DRIVE_MODES}, got {self.drive_mode!r}")
         if not (isinstance(self.impratio, (int, float)) and 1.0 <= self.impratio <= 1000.0):
             raise ParameterError(f"impratio must be a number in [1, 1000], got {self.impratio!r}")
+        if self.nan_at_s is not None and not (isinstance(self.nan_at_s, (int, float)) and self.nan_at_s >= 0.0):
+            raise ParameterError(f"nan_at_s must be a time >= 0 s or None, got {self.nan_at_s!r}")
+        for name, low, high in (("drive_friction_nm", 0.0, 8.5), ("latency_ms", 0.0, 100.0), ("imu_tilt_bias_deg", -20.0, 20.0),
+                                ("gyro_bias_rad_s", -1.0, 1.0), ("accel_bias_mps2", -5.0, 5.0), ("imu_stale_ms", 0.0, 1000.0),
+                                ("payload_kg", 0.0, 4.0)):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and low <= value <= high):
+                raise ParameterError(f"{name} must be a number in [{low}, {high}], got {value!r}")
+        if self.mu is not None and not (isinstance(self.mu, (int, float)) and 0.05 <= self.mu <= 3.0):
+            raise ParameterError(f"mu must be a friction coefficient in [0.05, 3] or None, got {self.mu!r}")
 
 
 def build_mj_spec(robot: HarpyModel, config: PlantConfig) -> mujoco.MjSpec:
@@ -106,7 +135,11 @@ def build_mj_spec(robot: HarpyModel, config: PlantConfig) -> mujoco.MjSpec:
         base.add_joint(name="gantry_roll", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[1, 0, 0])
     else:
         base.add_freejoint(name="root")
-    mu = p.contact.friction
+    mu = p.contact.friction if config.mu is None else config.mu
+    if config.payload_kg > 0:  # a solid 10 cm cube's inertia at the base's origin
+        side = 0.1
+        inertia = config.payload_kg * side * side / 6.0
+        base.add_body(name="payload", mass=config.payload_kg, inertia=[inertia] * 3)
     for geom in spec.geoms:
         if geom.contype or geom.conaffinity:  # collision geoms (the URDF's visuals come with 0 / 0)
             geom.contype, geom.conaffinity = _ROBOT_CONTYPE, _ROBOT_CONAFFINITY
@@ -144,6 +177,7 @@ def build_mj_spec(robot: HarpyModel, config: PlantConfig) -> mujoco.MjSpec:
     armature = p.drive.rotor_inertia * p.drive.gear_ratio**2
     for name in ACTUATED_JOINTS:
         spec.joint(name).armature = armature
+        spec.joint(name).frictionloss = config.drive_friction_nm
         act = spec.add_actuator(name=name, target=name, trntype=mujoco.mjtTrn.mjTRN_JOINT)
         act.forcelimited = True
         act.forcerange = [-p.drive.peak_torque, p.drive.peak_torque]
@@ -187,6 +221,10 @@ class HarpyPlant:
         tau = p.time_constant if self.config.thruster_time_constant is None else self.config.thruster_time_constant
         self.thrusters = ThrusterBank(p.max_thrust, tau, p.gimbal_range, p.min_thrust, p.gimbal_rate)
         self.imu = ImuSensor(self.config.imu_noise, self.config.seed)
+        self._glitched = False
+        self._latency_ticks = int(round(self.config.latency_ms * 1e-3 / self.config.control_dt))
+        self._pending: list[Command] = []
+        self._imu_held = None  # (rpy, gyro, accel) while the IMU is stale
         self.substeps = int(round(self.config.control_dt / self.config.physics_dt))
         m = self.model
         self._act_ids = [m.actuator(n).id for n in ACTUATED_JOINTS]
@@ -216,6 +254,9 @@ class HarpyPlant:
         q = self.robot.q_neutral.copy() if q is None else np.asarray(q, dtype=float)
         mujoco.mj_resetData(self.model, self.data)
         self._other_contact = None
+        self._glitched = False  # the nan_at_s measurement has not been made yet
+        self._pending = []
+        self._imu_held = None
         d = self.data
         d.qpos[self._mj_q] = q[self._pin_q]
         for tarsus, knee in self._mimic:
@@ -240,6 +281,7 @@ class HarpyPlant:
         self.thrusters.gimbal[:] = 0.0
         self._command = Command(joint_position=self.actuated_positions())
         self._apply_command(self._command)
+        self._pending = [self._command] * self._latency_ticks  # what acts while the first commands are in flight
         mujoco.mj_forward(self.model, self.data)
         self._specific_force = self._accelerometer()
         return self.measure()
@@ -276,6 +318,9 @@ class HarpyPlant:
 
     def step(self, command: Command) -> Measurement:
         """Apply ``command`` for one control period and return the measurement at its end."""
+        if self._latency_ticks:  # each command acts latency_ms later (before the first arrives: the idle command)
+            self._pending.append(command)
+            command = self._pending.pop(0)
         self._command = command
         self._apply_command(command)
         d, dt = self.data, self.config.physics_dt
@@ -354,10 +399,31 @@ class HarpyPlant:
         mujoco.mju_mat2Quat(quat, rot.reshape(-1))
         rpy = _quat_wxyz_to_rpy(*quat)
         rpy_meas, gyro_meas = self.imu.read(rpy, v[3:6])
+        accel = self.imu.read_accel(self._specific_force)
+        c = self.config
+        if c.imu_tilt_bias_deg or c.gyro_bias_rad_s or c.accel_bias_mps2:
+            rpy_meas = rpy_meas + np.radians([c.imu_tilt_bias_deg, c.imu_tilt_bias_deg, 0.0])
+            gyro_meas = gyro_meas + c.gyro_bias_rad_s
+            accel = accel + c.accel_bias_mps2
+        if c.imu_stale_ms > 0:
+            phase = self.time - 1.0
+            if phase >= 0.0 and phase % 2.0 < c.imu_stale_ms * 1e-3:
+                if self._imu_held is None:
+                    self._imu_held = (rpy_meas, gyro_meas, accel)
+                rpy_meas, gyro_meas, accel = (x.copy() for x in self._imu_held)
+            else:
+                self._imu_held = None
         forces, other = self.contact_forces()
         self._other_contact = (self.time, other)  # the same scan answers other_body_on_ground at this time
-        return Measurement(t=self.time, q=q, v=v, imu_rpy=rpy_meas, imu_gyro=gyro_meas, foot_forces=forces,
-                           thrust=self.thrusters.thrust.copy(), imu_accel=self.imu.read_accel(self._specific_force))
+        m = Measurement(t=self.time, q=q, v=v, imu_rpy=rpy_meas, imu_gyro=gyro_meas, foot_forces=forces,
+                        thrust=self.thrusters.thrust.copy(), imu_accel=accel)
+        if self.config.nan_at_s is not None and not self._glitched and self.time >= self.config.nan_at_s - 1e-9:
+            self._glitched = True
+            nan = (lambda a: np.full_like(np.asarray(a, dtype=float), np.nan))
+            m = Measurement(t=m.t, q=nan(q), v=nan(v), imu_rpy=nan(rpy_meas), imu_gyro=nan(gyro_meas),
+                            foot_forces={k: nan(f) for k, f in forces.items()}, thrust=nan(m.thrust),
+                            imu_accel=nan(m.imu_accel) if m.imu_accel is not None else None)
+        return m
 
     def center_of_mass(self) -> tuple[np.ndarray, np.ndarray]:
         """Whole-body CoM position (m) and velocity (m/s), world frame, from MuJoCo."""

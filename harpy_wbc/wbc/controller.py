@@ -79,6 +79,9 @@ class StandingReference:
         return References(com=self.com.copy(), base_rotation=self._rotation, posture=self.posture)
 
 
+FRICTION_SMOOTHING_RADPS = 0.1  # the friction feed-forward's tanh width: full compensation above about 0.2 rad/s
+
+
 class WholeBodyQp:
     """The torque-control whole-body QP of one tick (its commands need a plant with ``drive_mode="torque"``).
 
@@ -128,8 +131,12 @@ class WholeBodyQp:
                 solution = retry
         self.last_solution = solution
         if solution.ok:
+            torque = solution.torque
+            friction = self.config.drive_friction_comp_nm
+            if friction > 0.0:  # the drives' Coulomb friction, fed forward along each joint's motion (smoothed at rest)
+                torque = torque + friction * np.tanh(state.v[self.builder.act_v] / FRICTION_SMOOTHING_RADPS)
             # (the solution is within its limits already: the clip is the last guard before the actuators)
-            command = Command(joint_torque=np.minimum(np.maximum(solution.torque, -self.tau_max), self.tau_max),
+            command = Command(joint_torque=np.minimum(np.maximum(torque, -self.tau_max), self.tau_max),
                               thrust=np.minimum(np.maximum(solution.thrust_command, 0.0), self.max_thrust),
                               gimbal=solution.gimbal.copy(), mode="torque")
             self._last_command = command

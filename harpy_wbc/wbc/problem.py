@@ -176,8 +176,11 @@ class WbcConfig:
     max_thrust_fraction: float = 1.0  # in contact, the fans may carry at most this fraction of the weight
     min_collective_thrust: float = 0.0  # N: the fans' vertical thrust together at least this (as the lag allows)
     torso_yaw_share: float = 1.0  # the torso task's weight on its yaw row (base z) as a share of its roll and pitch rows'
+    drive_friction_comp_nm: float = 0.0  # N m: Coulomb friction the drives are believed to have, added to each torque
 
     def __post_init__(self):
+        if not (isinstance(self.drive_friction_comp_nm, (int, float)) and 0.0 <= self.drive_friction_comp_nm <= 4.0):
+            raise ParameterError(f"drive_friction_comp_nm must be in [0, 4] N m, got {self.drive_friction_comp_nm!r}")
         if not (isinstance(self.torso_yaw_share, (int, float)) and 0.0 <= self.torso_yaw_share <= 1.0):
             raise ParameterError(f"torso_yaw_share must be in [0, 1], got {self.torso_yaw_share!r}")
         if not 0.0 <= self.friction_margin < 1.0:
