@@ -233,17 +233,17 @@ def pick_first(series):
     return None if series is None else series[0]
 
 
-REPLAY_EYE = (1.2, -1.0, 0.3)  # the replay's camera, from the CoM it follows (m, world axes)
+REPLAY_EYE = (0.6, -1.5, 0.35)  # the replay's camera, from the CoM it follows (m, world axes): from the right side
 FOLLOW_SMOOTHING_S = 0.5  # the camera follows the CoM averaged over this window (s): steps do not shake it
 
 
 def _smoothed(times: np.ndarray, xy: np.ndarray, window: float) -> np.ndarray:
-    """``xy`` (n x 2) averaged over a centred window of ``window`` seconds."""
+    """``xy`` (n x k) averaged over a centred window of ``window`` seconds."""
     dt = float(np.median(np.diff(times))) if len(times) > 1 else 1.0
     half = max(0, int(round(0.5 * window / dt)))
     padded = np.pad(xy, ((half, half), (0, 0)), mode="edge")
     kernel = np.ones(2 * half + 1) / (2 * half + 1)
-    return np.column_stack([np.convolve(padded[:, c], kernel, mode="valid") for c in range(2)])
+    return np.column_stack([np.convolve(padded[:, c], kernel, mode="valid") for c in range(xy.shape[1])])
 
 
 def replay_scene(result, fps: float = 30.0) -> ReplayScene:
@@ -258,8 +258,7 @@ def replay_scene(result, fps: float = 30.0) -> ReplayScene:
     elif log.has("capture") and np.any(np.isfinite(log.capture)):
         captures = log.com[:, :2] + log.capture  # the capture law's offsets are from the CoM
     footholds = log.foothold if log.has("foothold") and np.any(np.isfinite(log.foothold)) else None
-    follow = np.column_stack([_smoothed(log.t, log.com[:, :2], FOLLOW_SMOOTHING_S),
-                              np.full(len(log.t), float(np.median(log.com[:, 2])))])
+    follow = _smoothed(log.t, log.com, FOLLOW_SMOOTHING_S)  # up a slope and over a box too
     scene.animate(log.t, log.q, log.thrust, fps, forces=log.foot_force, captures=captures, footholds=footholds,
                   follow=follow)
     base = log.q[:, :2]
