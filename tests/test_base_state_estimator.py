@@ -128,7 +128,7 @@ def test_an_imu_spike_is_ignored_and_a_lasting_offset_is_taken(robot):
     """A 15 deg spike for one sample moves the attitude by nothing; an offset held ``gate_ticks`` is accepted."""
     q0 = robot.q_neutral.copy()
     v0 = np.zeros(robot.model.nv)
-    config = EstimatorConfig(gate_ticks=10)
+    config = EstimatorConfig(gate_ticks=10, level_time=0.0)  # (levelling, the gyro alone: no spike to gate)
     est = BaseStateEstimator(robot, DT, config=config)
     est.reset(q0)
     zero = np.zeros(3)

@@ -78,3 +78,55 @@ def test_a_gyro_bias_is_learnt_and_without_the_estimate_the_walk_falls():
         estimator.config = dataclasses.replace(estimator.config, gyro_bias_time_constant=0.0)
 
     assert _walk({"estimator": True, "gyro_bias_rad_s": 0.05}, tweak=no_bias_estimate)["fell"]
+
+
+def _fan_trace(tau, commands, dead_from=None, dt=0.002):
+    """Measured thrust of a first-order fan (time constant ``tau``) under ``commands``, dead from tick ``dead_from``."""
+    thrust, out = 0.0, []
+    beta = math.exp(-dt / tau)
+    for k, command in enumerate(commands):
+        out.append(0.0 if dead_from is not None and k >= dead_from else thrust)
+        thrust = beta * thrust + (1.0 - beta) * command
+    return out
+
+
+def test_a_slow_fan_is_not_taken_for_a_dead_one_and_a_dead_one_is_found():
+    """The monitor's model has the parameter file's 0.1 s lag. A healthy fan of 0.2 s under bang-bang commands (53 N
+    and 0, as the QP sends them through the lag) is never flagged; a dead one is found within 50 ms."""
+    from harpy_wbc.wbc.controller import FanMonitor
+
+    rng = np.random.default_rng(0)
+    commands = np.repeat(rng.choice([0.0, 8.0, 53.0], size=200), 5)  # 2 s of commands held 10 ms each
+    beta = math.exp(-0.002 / 0.1)
+    for tau, dead_from in ((0.2, None), (0.1, None), (0.1, 300), (0.2, 300)):
+        monitor = FanMonitor(beta)
+        measured = _fan_trace(tau, commands, dead_from)
+        for k, (m, c) in enumerate(zip(measured, commands)):
+            monitor.update(k * 0.002, np.array([m, 0.0]), np.array([c, 0.0]))
+        if dead_from is None:
+            assert not monitor.failed[0], tau
+        else:
+            assert monitor.failed[0] and monitor.failure_time[0] - dead_from * 0.002 < 0.05, (tau, monitor.failure_time)
+
+
+def test_with_a_slower_fan_than_it_believes_the_walk_goes_on():
+    """The plant's fans lag 0.2 s, the controller's model 0.1 s: no fan is taken for failed and the walk goes on."""
+    scenario = get_scenario("walk")
+    params = scenario.resolve({"speed": 0.5, "fan_lag_s": 0.2})
+    setup = scenario.build(params, 0)
+    m = run_setup(setup, "walk", params, 8.0, 0).metrics
+    assert setup.controller.fans.failed == [False, False]
+    assert m["success"]
+
+
+def test_an_imu_tilt_bias_is_levelled_out_and_without_the_levelling_the_walk_falls():
+    """A 2 deg bias on the IMU's roll and pitch, on the estimate: the accelerometer levels it out over the first
+    0.4 s (standing) and the walk goes on; without the levelling it falls."""
+    m = _walk({"estimator": True, "imu_tilt_bias_deg": 2.0})
+    assert m["success"] and m["estimator"]["tilt_error_deg"]["max"] < 0.5
+
+    def no_levelling(setup):
+        estimator = setup.controller.estimator
+        estimator.config = dataclasses.replace(estimator.config, level_time=0.0)
+
+    assert _walk({"estimator": True, "imu_tilt_bias_deg": 2.0}, tweak=no_levelling)["fell"]

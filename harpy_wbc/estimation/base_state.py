@@ -87,6 +87,9 @@ class EstimatorConfig:
             as airborne (16.3: the chi-square test of 3 degrees of freedom at 99.9 %).
         loaded_spring: m, an ankle spring compressed past this is loaded: its foot is down whatever the test says.
         relock_time: s, planned feet all rejected this long are accepted again (longer than a hop).
+        level_time: s after the reset, at rest, over which the accelerometer levels the IMU: the gravity it reads gives
+            the true roll and pitch, and their difference from the IMU's own is its tilt bias, taken off every later
+            reading (0: no levelling). Over that time the attitude is the gyro's alone, from the start pose.
         gyro_bias_time_constant: s, how fast the gyro's bias is learnt from the attitude innovation (an integral on it,
             as Mahony's filter has; 0: no bias estimate).
         flight_time: s, with no foot down this long the robot has flown: the first feet planned down after it count
@@ -108,8 +111,11 @@ class EstimatorConfig:
     relock_time: float = 0.2
     flight_time: float = 0.3
     gyro_bias_time_constant: float = 2.0
+    level_time: float = 0.4
 
     def __post_init__(self):
+        if not (isinstance(self.level_time, (int, float)) and self.level_time >= 0.0):
+            raise ParameterError(f"EstimatorConfig.level_time must be >= 0 s (0: no levelling), got {self.level_time!r}")
         if not (isinstance(self.gyro_bias_time_constant, (int, float)) and self.gyro_bias_time_constant >= 0.0):
             raise ParameterError(f"EstimatorConfig.gyro_bias_time_constant must be >= 0 s (0: no bias estimate), "
                                  f"got {self.gyro_bias_time_constant!r}")
@@ -185,6 +191,8 @@ class BaseStateEstimator:
         self._gated = 0
         self._started = False
         self.gyro_bias = np.zeros(3)  # rad/s, base frame: the gyro's estimated bias
+        self.tilt_bias = np.zeros(2)
+        self._level_sum, self._level_n = np.zeros(5), 0
 
     # ------------------------------------------------------------------------------------------------
     def reset(self, q: np.ndarray, v: np.ndarray | None = None) -> None:
@@ -201,6 +209,8 @@ class BaseStateEstimator:
         self.P = np.eye(12) * 1e-6
         self.spikes, self._gated, self._started = 0, 0, True
         self.gyro_bias = np.zeros(3)
+        self.tilt_bias = np.zeros(2)  # rad: the IMU's roll and pitch bias, from the levelling
+        self._level_sum, self._level_n = np.zeros(5), 0  # accelerometer (3) and IMU roll, pitch sums while levelling
         self.contacts_rejected, self._all_rejected_since, self._time = 0, None, 0.0
         self._ground_at, self._ticks, self._last_down = [None, None], 0, 0.0
 
@@ -233,9 +243,12 @@ class BaseStateEstimator:
                                                      w[0] * d_base[1] - w[1] * d_base[0]])))
         return rel, vel
 
-    def _attitude(self, rpy: np.ndarray, gyro: np.ndarray) -> None:
+    def _attitude(self, rpy: np.ndarray, gyro: np.ndarray, pull: bool = True) -> None:
         c = self.config
         R = self.rotation @ pin.exp3((gyro - self.gyro_bias) * self.dt)
+        if not pull:  # levelling: the gyro alone from the start pose
+            self.rotation = R
+            return
         measured = pin.rpy.rpyToMatrix(*rpy)
         e = pin.log3(R.T @ measured)
         error = math.sqrt(float(e @ e))
@@ -273,7 +286,19 @@ class BaseStateEstimator:
         if not math.isfinite(float(gyro.sum() + accel.sum() + rpy.sum())):  # (a NaN or inf anywhere carries through)
             raise ParameterError(f"IMU reading is not finite: rpy {rpy.tolist()}, gyro {gyro.tolist()}, accel {accel.tolist()}")
         c, dt = self.config, self.dt
-        self._attitude(rpy, gyro)
+        levelling = self._time < c.level_time
+        if levelling:  # at rest: gather the gravity the accelerometer reads and the IMU's tilt
+            self._level_sum += np.concatenate([accel, rpy[:2]])
+            self._level_n += 1
+        elif self._level_n:  # done: the IMU's tilt bias against the accelerometer's level
+            # less the mean acceleration the legs' kinematics measured over the window (the first weight shift)
+            f = self._level_sum[:3] / self._level_n - self.rotation.T @ (self.x[3:6] / self._time)
+            if abs(float(np.linalg.norm(f)) - GRAVITY) < 0.1 * GRAVITY:  # it read gravity: it was standing, not flying
+                roll, pitch = math.atan2(f[1], f[2]), math.atan2(-f[0], math.hypot(f[1], f[2]))
+                self.tilt_bias = self._level_sum[3:5] / self._level_n - np.array([roll, pitch])
+            self._level_n = 0
+        rpy = np.array([rpy[0] - self.tilt_bias[0], rpy[1] - self.tilt_bias[1], rpy[2]])
+        self._attitude(rpy, gyro, pull=not levelling)
         R = self.rotation
         q = np.asarray(q, dtype=float)
         v = np.asarray(v, dtype=float).copy()

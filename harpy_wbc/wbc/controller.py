@@ -27,6 +27,9 @@ from harpy_wbc.wbc.solve import WbcSolver, relaxed
 from harpy_wbc.wbc.state import RobotState
 
 
+RISING_N = 1e-3  # N a tick: a fan whose thrust rises by more than this is following its command
+
+
 class FanMonitor:
     r"""Finds a failed fan from the measured thrust.
 
@@ -36,7 +39,9 @@ class FanMonitor:
     measurement further below it: a fan that dies at rest and is then commanded up falls short of its model by only
     :math:`(1 - \beta) T_{cmd}` a tick (1.06 N at 53 N with the fans' 0.1 s lag), which must add up to be found
     (re-synchronised every tick below ``tolerance``, it never was: measured walking in place, a fan dead at 2 N was
-    commanded to 53 N for 0.65 s and not found, and the robot fell).
+    commanded to 53 N for 0.65 s and not found, and the robot fell). A fan short of its model but rising, or not asked
+    for more than it makes, is slower than the model, not dead, and is not counted: a fan lagging 0.2 s where the
+    model has 0.1 s was otherwise found "failed" 28 ms into a walk, both fans at once.
     """
 
     def __init__(self, beta: float, tolerance: float = 2.0, ticks: int = 10, resync: float = 0.5):
@@ -44,6 +49,8 @@ class FanMonitor:
         self.failed = [False, False]
         self.failure_time: list[float | None] = [None, None]
         self._model: list | None = None  # per fan, the thrust the lag model predicts (N)
+        self._last: list | None = None  # per fan, the last measured thrust (N)
+        self._asked: list | None = None  # per fan, the command the measurement answers (N)
         self._count = [0, 0]
 
     def update(self, t: float, measured: np.ndarray, command: np.ndarray) -> None:
@@ -51,11 +58,18 @@ class FanMonitor:
         measured = np.asarray(measured, dtype=float).tolist()
         command = np.asarray(command, dtype=float).tolist()
         if self._model is None:
-            self._model = list(measured)
-        model, beta = self._model, self.beta
+            self._model, self._last, self._asked = list(measured), list(measured), list(measured)
+        model, beta, last, asked = self._model, self.beta, self._last, self._asked
         for j in range(2):
+            # short of the model and not rising: counted while it is asked for more than it makes (a dead fan), held
+            # while it is not (a slow fan whose command dropped), reset as soon as it rises (a slow fan following)
             short = model[j] - measured[j] > max(self.tolerance, 0.3 * model[j])
-            self._count[j] = self._count[j] + 1 if short else 0
+            rising = measured[j] > last[j] + RISING_N
+            if not short or rising:
+                self._count[j] = 0
+            elif asked[j] - measured[j] > self.resync:
+                self._count[j] += 1
+            last[j], asked[j] = measured[j], command[j]
             if self._count[j] >= self.ticks and not self.failed[j]:
                 self.failed[j], self.failure_time[j] = True, t
             if model[j] - measured[j] <= self.resync and not self.failed[j]:
