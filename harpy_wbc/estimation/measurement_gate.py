@@ -14,8 +14,6 @@ from __future__ import annotations
 import dataclasses
 import math
 
-import numpy as np
-
 from harpy_wbc.model.robot import HarpyModel
 from harpy_wbc.types import Measurement
 
@@ -46,64 +44,38 @@ class MeasurementGate:
         self.last_reason: str | None = None
 
     def problem(self, m: Measurement) -> str | None:
-        """What is wrong with ``m`` (None: nothing)."""
-        q, v = np.asarray(m.q, dtype=float), np.asarray(m.v, dtype=float)
-        if q.shape != (self.nq,) or v.shape != (self.nv,):
-            return f"q and v must have {self.nq} and {self.nv} entries, got {q.shape} and {v.shape}"
-        if not (math.isfinite(m.t) and np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
-            return "non-finite time, configuration or velocity"
-        if abs(float(np.linalg.norm(q[3:7])) - 1.0) > 0.05:
-            return "the base quaternion is not a unit quaternion"
-        if np.any(q[7:] < self.lower) or np.any(q[7:] > self.upper):
-            return "a joint reading beyond its range"
-        if np.linalg.norm(v[:3]) > MAX_BASE_SPEED_MPS or np.linalg.norm(v[3:6]) > MAX_BASE_RATE_RADPS \
-                or np.any(np.abs(v[6:]) > MAX_JOINT_RATE_RADPS):
-            return "a velocity no body of this robot reaches"
-        for name in ("imu_rpy", "imu_gyro"):
-            if not np.all(np.isfinite(np.asarray(getattr(m, name), dtype=float))):
-                return f"non-finite {name}"
-        if m.imu_accel is not None and not np.all(np.isfinite(np.asarray(m.imu_accel, dtype=float))):
-            return "non-finite imu_accel"
-        thrust = np.asarray(m.thrust, dtype=float)
-        if not np.all(np.isfinite(thrust)) or np.any(thrust < -1.0) or np.any(thrust > self.max_thrust):
-            return f"a measured thrust outside 0 .. {self.max_thrust:.0f} N"
-        for side, force in m.foot_forces.items():
-            force = np.asarray(force, dtype=float)
-            if not np.all(np.isfinite(force)) or np.linalg.norm(force) > MAX_FOOT_FORCE_N:
-                return f"the {side} foot's force is non-finite or over {MAX_FOOT_FORCE_N:.0f} N"
-        return None
-
-    def plausible(self, m: Measurement) -> bool:
-        """The every-tick test on Python floats (a few microseconds); :meth:`problem` says what failed."""
+        """What is wrong with ``m`` (None: nothing). On Python floats: a few microseconds, it runs every tick."""
         try:
-            q, v = m.q.tolist(), m.v.tolist()
-            thrust = m.thrust.tolist()
-            forces = [f.tolist() for f in m.foot_forces.values()]
-            imu = m.imu_rpy.tolist() + m.imu_gyro.tolist() + ([] if m.imu_accel is None else m.imu_accel.tolist())
-        except AttributeError:  # not arrays: the detailed check says what
-            return False
+            q, v, thrust = m.q.tolist(), m.v.tolist(), m.thrust.tolist()
+            imu = {"imu_rpy": m.imu_rpy.tolist(), "imu_gyro": m.imu_gyro.tolist(),
+                   "imu_accel": [] if m.imu_accel is None else m.imu_accel.tolist()}
+            forces = {side: f.tolist() for side, f in m.foot_forces.items()}
+        except AttributeError:
+            return "a field that is not an array"
         if len(q) != self.nq or len(v) != self.nv:
-            return False
-        flat_forces = [x for f in forces for x in f]
-        if not math.isfinite(m.t + sum(q) + sum(v) + sum(thrust) + sum(imu) + sum(flat_forces)):
-            return False  # a NaN or an infinity anywhere
+            return f"q and v must have {self.nq} and {self.nv} entries, got {len(q)} and {len(v)}"
+        if not math.isfinite(m.t + sum(q) + sum(v)):  # (a NaN or an infinity anywhere carries through the sum)
+            return "non-finite time, configuration or velocity"
         if abs(math.sqrt(q[3] * q[3] + q[4] * q[4] + q[5] * q[5] + q[6] * q[6]) - 1.0) > 0.05:
-            return False
+            return "the base quaternion is not a unit quaternion"
         if not all(lo <= x <= hi for x, (lo, hi) in zip(q[7:], self._bounds)):
-            return False
+            return "a joint reading beyond its range"
         if v[0] * v[0] + v[1] * v[1] + v[2] * v[2] > MAX_BASE_SPEED_MPS ** 2 \
                 or v[3] * v[3] + v[4] * v[4] + v[5] * v[5] > MAX_BASE_RATE_RADPS ** 2 \
                 or not all(-MAX_JOINT_RATE_RADPS <= x <= MAX_JOINT_RATE_RADPS for x in v[6:]):
-            return False
-        if not all(-1.0 <= x <= self.max_thrust for x in thrust):
-            return False
-        return all(f[0] * f[0] + f[1] * f[1] + f[2] * f[2] <= MAX_FOOT_FORCE_N ** 2 for f in forces)
+            return "a velocity no body of this robot reaches"
+        for name, values in imu.items():
+            if not math.isfinite(sum(values)):
+                return f"non-finite {name}"
+        if not all(-1.0 <= x <= self.max_thrust for x in thrust):  # (a NaN fails every comparison)
+            return f"a measured thrust outside 0 .. {self.max_thrust:.0f} N"
+        for side, f in forces.items():
+            if not f[0] * f[0] + f[1] * f[1] + f[2] * f[2] <= MAX_FOOT_FORCE_N ** 2:
+                return f"the {side} foot's force is non-finite or over {MAX_FOOT_FORCE_N:.0f} N"
+        return None
 
     def __call__(self, m: Measurement) -> Measurement:
-        if self.plausible(m):
-            self.last_good = m
-            return m
-        reason = self.problem(m) or "not a measurement of this robot"
+        reason = self.problem(m)
         if reason is None:
             self.last_good = m
             return m
