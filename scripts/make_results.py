@@ -56,20 +56,21 @@ def campaign_section(directory: Path) -> list[str]:
             success_table(rows, ["impulse_ns", "direction_deg"]), ""]
 
 
-FAULT_KEYS = ("drive_friction_nm", "friction_comp_nm", "fan_lag_s", "latency_ms", "payload_kg", "mu", "estimator",
-              "imu_tilt_bias_deg", "gyro_bias_rad_s", "imu_stale_ms", "nan_at_s")
 
 
 def faults_section(directory: Path) -> list[str]:
     """Each imperfection alone (campaigns/single_faults.toml), with and without the controller's answer."""
     from harpy_wbc.campaigns.table import read_table
     from harpy_wbc.scenarios import get_scenario
+    from harpy_wbc.scenarios.base import FRICTION_COMP_KEY, NAN_KEY, PLANT_KEYS
+    from harpy_wbc.scenarios.locomotion import ESTIMATOR_KEY
 
+    fault_keys = [k.name for k in (ESTIMATOR_KEY, *PLANT_KEYS, FRICTION_COMP_KEY, NAN_KEY)]
     defaults = get_scenario("walk").resolve({})
     rows = []
     for r in sorted(read_table(directory).to_pylist(), key=lambda r: r["run_key"]):
         changed = [f"{k}={r['param_' + k]:g}" if not isinstance(r["param_" + k], bool) else f"{k}=on"
-                   for k in FAULT_KEYS if r.get("param_" + k) != defaults[k]]
+                   for k in fault_keys if r.get("param_" + k) != defaults[k]]
         verdict = _verdict({"success": r["success"], "fell": r["fell"], "fall_time_s": r["fall_time_s"],
                             "error": r["error"]})
         rows.append([", ".join(changed) or "the ideal plant", verdict, r.get("mean_speed_mps"),

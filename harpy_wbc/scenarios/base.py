@@ -171,20 +171,24 @@ PLANT_KEYS = (
     Key("imu_stale_ms", 0.0, "from 1 s on, every 2 s the IMU holds its last value this long (ms)", 0.0, 1000.0),
     Key("payload_kg", 0.0, "a mass on the base, unknown to the controller (kg)", 0.0, 4.0),
     Key("mu", 0.0, "the ground's friction coefficient (0: the parameter file's 0.7, which the controller assumes)", 0.0, 3.0),
-    Key("friction_comp_nm", 0.0, "the controller's belief of the drives' Coulomb friction, fed forward (N m; 0: none)",
-        0.0, 4.0),
 )
+# the keys whose 0 means the parameter file's value (PlantConfig's None), with their PlantConfig field
+_FILE_VALUE_AT_ZERO = {"fan_lag_s": "thruster_time_constant", "mu": "mu"}
+FRICTION_COMP_KEY = Key("friction_comp_nm", 0.0, "the controller's belief of the drives' Coulomb friction, fed forward "
+                        "(N m; 0: none)", 0.0, 4.0)
 
 
 def plant_settings(params: dict) -> dict:
     """The :class:`~harpy_wbc.sim.plant.PlantConfig` settings of the :data:`PLANT_KEYS` in ``params``."""
-    out = {name: float(params[name]) for name in ("drive_friction_nm", "latency_ms", "imu_tilt_bias_deg",
-                                                  "gyro_bias_rad_s", "accel_bias_mps2", "imu_stale_ms", "payload_kg")
-           if name in params}
-    if params.get("fan_lag_s", 0.0) > 0:
-        out["thruster_time_constant"] = float(params["fan_lag_s"])
-    if params.get("mu", 0.0) > 0:
-        out["mu"] = float(params["mu"])
+    out = {}
+    for key in PLANT_KEYS:
+        if key.name not in params:
+            continue
+        value = float(params[key.name])
+        if key.name not in _FILE_VALUE_AT_ZERO:
+            out[key.name] = value
+        elif value > 0:
+            out[_FILE_VALUE_AT_ZERO[key.name]] = value
     return out
 
 

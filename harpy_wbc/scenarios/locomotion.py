@@ -25,7 +25,7 @@ from harpy_wbc.locomotion.slope_push import push_angle, push_collective_fraction
 from harpy_wbc.locomotion.walker import Walker, WalkerConfig
 from harpy_wbc.locomotion.walking_controller import StandPhaseGovernor, WalkingController
 from harpy_wbc.model.robot import load_harpy
-from harpy_wbc.scenarios.base import NAN_KEY, PLANT_KEYS, Key, Scenario, ScenarioSetup, nan_time, plant_settings
+from harpy_wbc.scenarios.base import FRICTION_COMP_KEY, NAN_KEY, PLANT_KEYS, Key, Scenario, ScenarioSetup, nan_time, plant_settings
 from harpy_wbc.sim.imu import ImuNoise
 from harpy_wbc.sim.plant import HarpyPlant, PlantConfig
 from harpy_wbc.world.terrain import Terrain
@@ -170,6 +170,7 @@ WALK = Scenario(
         ESTIMATOR_KEY,
         NAN_KEY,
         *PLANT_KEYS,
+        FRICTION_COMP_KEY,
     ),
     build=build_walk,
     duration=20.0,
@@ -274,6 +275,7 @@ PUSH = Scenario(
         ESTIMATOR_KEY,
         NAN_KEY,
         *PLANT_KEYS,
+        FRICTION_COMP_KEY,
     ),
     build=build_push,
     duration=7.0,
@@ -316,6 +318,7 @@ LUNAR = Scenario(
         ESTIMATOR_KEY,
         NAN_KEY,
         *PLANT_KEYS,
+        FRICTION_COMP_KEY,
     ),
     build=build_lunar,
     duration=10.0,
@@ -368,6 +371,7 @@ THRUSTER_FAILURE = Scenario(
         ESTIMATOR_KEY,
         NAN_KEY,
         *PLANT_KEYS,
+        FRICTION_COMP_KEY,
     ),
     build=build_failure,
     duration=10.0,
@@ -420,6 +424,7 @@ SLOPE = Scenario(
         ESTIMATOR_KEY,
         NAN_KEY,
         *PLANT_KEYS,
+        FRICTION_COMP_KEY,
     ),
     build=build_slope,
     duration=14.0,
@@ -482,6 +487,7 @@ JUMP = Scenario(
         ESTIMATOR_KEY,
         NAN_KEY,
         *PLANT_KEYS,
+        FRICTION_COMP_KEY,
     ),
     build=build_jump,
     duration=10.0,
