@@ -21,12 +21,15 @@ CONTROLLER_COLUMNS: dict[str, tuple[int, ...]] = {
 }
 
 
+_MISSING = {key: np.full(shape, np.nan) for key, shape in CONTROLLER_COLUMNS.items()}  # (read only: append copies)
+
+
 def controller_row(internals: dict) -> dict[str, np.ndarray]:
     """The :data:`CONTROLLER_COLUMNS` of one tick from a controller's ``log`` dict, NaN where it has none."""
     row = {}
     for key, shape in CONTROLLER_COLUMNS.items():
         value = internals.get(key)
-        row[key] = np.full(shape, np.nan) if value is None else np.asarray(value, dtype=float).reshape(shape)
+        row[key] = _MISSING[key] if value is None else np.asarray(value, dtype=float).reshape(shape)
     return row
 
 

@@ -197,7 +197,7 @@ def bad_inputs(cli_main=None) -> dict:
 def faults(scheduler=None, workers=None) -> dict:
     """The plant's faults in closed loop: fan failures, pushes, IMU spikes under the estimator."""
     from harpy_wbc import __version__
-    from harpy_wbc.campaigns.execute import _client, run_one
+    from harpy_wbc.campaigns.execute import dask_client, run_one
     from harpy_wbc.campaigns.spec import RunSpec, run_key
     from harpy_wbc.scenarios import get_scenario
 
@@ -205,7 +205,7 @@ def faults(scheduler=None, workers=None) -> dict:
     for name, overrides, duration in FAULT_RUNS:
         params = get_scenario(name).resolve(overrides)
         runs.append(RunSpec(name, params, 0, duration, run_key(name, params, 0, duration, __version__)))
-    client, cluster = _client(scheduler, workers)
+    client, cluster = dask_client(scheduler, workers)
     try:
         rows = client.gather(client.map(run_one, runs, pure=False))
     finally:

@@ -39,7 +39,7 @@ def run_one(run: RunSpec, deterministic: bool = True) -> dict:
         return run_row(run, None, f"{type(exc).__name__}: {exc}", time.perf_counter() - start)
 
 
-def _client(scheduler: str | None, workers: int | None):
+def dask_client(scheduler: str | None, workers: int | None):
     """A Dask client on ``scheduler``, or on a new local cluster (returned to be closed)."""
     from distributed import Client, LocalCluster
 
@@ -69,7 +69,7 @@ def execute(campaign: Campaign, out: str | Path, scheduler: str | None = None, w
     if not todo:
         return counts
     out.mkdir(parents=True, exist_ok=True)
-    client, cluster = _client(scheduler, workers)
+    client, cluster = dask_client(scheduler, workers)
     bar = None
     if progress and sys.stderr.isatty():
         from tqdm import tqdm

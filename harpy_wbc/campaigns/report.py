@@ -18,10 +18,6 @@ MAIN_METRICS = ("mean_speed_mps", "max_foot_slip_m", "max_friction_ratio", "thru
                 "controller_tick_us_median", "run_wall_time_s")
 
 
-def _rows(table) -> list[dict]:
-    return table.to_pylist()
-
-
 def swept(rows: list[dict]) -> list[str]:
     """The ``param_`` columns with more than one value, by name without the prefix."""
     names = [c for c in rows[0] if c.startswith("param_")] if rows else []
@@ -145,7 +141,7 @@ def success_map(rows: list[dict], x: str, y: str, path: Path) -> Path:
 def report(directory: str | Path, by: list[str] | None = None) -> tuple[str, list[Path]]:
     """The summary's markdown and the PNGs written (into ``directory``)."""
     directory = Path(directory)
-    rows = _rows(read_table(directory))
+    rows = read_table(directory).to_pylist()
     if not rows:
         raise ParameterError(f"{directory}: no campaign table here (expected {directory / 'runs'}/part-*.parquet)")
     keys = swept(rows)

@@ -162,12 +162,6 @@ class Campaign:
         if self.duration_after is not None:
             scenario.key(self.duration_after[0])
 
-    def swept_keys(self) -> list[str]:
-        """The keys that vary over the campaign."""
-        keys = list(self.grid) + [k for arm in self.arms for k in arm.get("grid", {})] + list(self.random)
-        keys += [k for arm in self.arms for k in arm.get("set", {})]
-        return list(dict.fromkeys(keys))
-
     def runs(self, version: str) -> list[RunSpec]:
         """Every run, in a fixed order (the random draws are seeded by ``sample_seed``)."""
         self.check()

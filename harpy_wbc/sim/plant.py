@@ -255,7 +255,6 @@ class HarpyPlant:
         mujoco.mj_resetData(self.model, self.data)
         self._other_contact = None
         self._glitched = False  # the nan_at_s measurement has not been made yet
-        self._pending = []
         self._imu_held = None
         d = self.data
         d.qpos[self._mj_q] = q[self._pin_q]

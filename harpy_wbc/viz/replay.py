@@ -209,12 +209,11 @@ class ReplayScene:
             self.frame_shift[:] = -np.asarray(follow, float)[rows]
         shown: dict[str, bool] = {}
         for k, i in enumerate(rows):
-            pick = (lambda series: None if series is None else series[i])
             with anim.at_frame(self.vis, k) as frame:
                 if follow is not None:
                     frame.set_transform(mt.translation_matrix(self.frame_shift[k]))
-                for path, transform in self.transforms(configurations[i], thrusts[i], pick(forces), pick(captures),
-                                                       pick(footholds)).items():
+                for path, transform in self.transforms(configurations[i], thrusts[i], _row(forces, i), _row(captures, i),
+                                                       _row(footholds, i)).items():
                     visible = transform is not None
                     if k == 0 or shown[path] != visible:  # visibility is a step track: its changes suffice
                         frame[path].set_property("visible", "boolean", visible)
@@ -225,12 +224,13 @@ class ReplayScene:
                         frame[path].set_property("quaternion", "quaternion", quaternion)
                         if path in SCALED:
                             frame[path].set_property("scale", "vector3", scale)
-        self.show(configurations[0], thrusts[0], pick_first(forces), pick_first(captures), pick_first(footholds))
+        self.show(configurations[0], thrusts[0], _row(forces, 0), _row(captures, 0), _row(footholds, 0))
         self.vis.set_animation(anim, play=True, repetitions=1)
 
 
-def pick_first(series):
-    return None if series is None else series[0]
+def _row(series, i: int):
+    """Row ``i`` of an optional logged series (None: not logged)."""
+    return None if series is None else series[i]
 
 
 REPLAY_EYE = (0.6, -1.5, 0.35)  # the replay's camera, from the CoM it follows (m, world axes): from the right side
