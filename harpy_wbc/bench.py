@@ -52,7 +52,7 @@ def record_states(ticks: int) -> list:
     return [out[i % len(out)] for i in range(ticks)]
 
 
-def _wbc_controller(robot, thrusters: bool, native: bool | None = None):
+def _wbc_controller(robot, thrusters: bool):
     from harpy_wbc.governor.erg import ComGovernor
     from harpy_wbc.stack import WbcController
     from harpy_wbc.wbc.controller import StandingReference
@@ -65,13 +65,12 @@ def _wbc_controller(robot, thrusters: bool, native: bool | None = None):
         config.weights = dict(config.weights, angular_momentum=0.0)
     com = RobotState(robot).update(robot.q_neutral, np.zeros(robot.model.nv)).com.copy()
     governor = ComGovernor.for_robot(robot, config) if thrusters else None
-    return WbcController(robot, StandingReference(com=com, posture=robot.q_neutral.copy()), config, governor=governor,
-                         native=native)
+    return WbcController(robot, StandingReference(com=com, posture=robot.q_neutral.copy()), config, governor=governor)
 
 
-def time_wbc(states, thrusters: bool = True, native: bool | None = None) -> dict:
+def time_wbc(states, thrusters: bool = True) -> dict:
     robot = load_harpy()
-    controller = _wbc_controller(robot, thrusters, native)
+    controller = _wbc_controller(robot, thrusters)
     totals, parts = [], {}
     for m in states:
         t0 = time.perf_counter()
@@ -80,7 +79,7 @@ def time_wbc(states, thrusters: bool = True, native: bool | None = None) -> dict
         for key, value in controller.timing.items():
             parts.setdefault(key, []).append(value)
     return {"tick": _stats(totals), "breakdown": {k: _stats(v)["median"] for k, v in parts.items()},
-            "qp_failures": controller.qp_failures, "backend": "c++" if controller.state.native is not None else "python"}
+            "qp_failures": controller.qp_failures}
 
 
 def placo_tick(robot):
@@ -194,8 +193,6 @@ def run_bench(ticks: int = 3000, progress: bool = False, with_tsid: bool = False
     states = record_states(ticks)
     say("timing the full Harpy QP ...")
     full = time_wbc(states, thrusters=True)
-    say("timing the same QP on the Python path ...")
-    python = time_wbc(states, thrusters=True, native=False)
     say("timing the peer task set (ours, placo) ...")
     peer = time_wbc(states, thrusters=False)
     placo_times = time_placo(states)
@@ -220,9 +217,6 @@ def run_bench(ticks: int = 3000, progress: bool = False, with_tsid: bool = False
         "wbc_tick_us": full["tick"],
         "wbc_breakdown_us": full["breakdown"],
         "wbc_qp_failures": full["qp_failures"],
-        "wbc_backend": full["backend"],
-        "wbc_python_tick_us": python["tick"],
-        "wbc_python_breakdown_us": python["breakdown"],
         "peer_task_us": peer["tick"],
         "peer_breakdown_us": peer["breakdown"],
         "peers": {"placo": {"tick_us": placo_times["tick"]}, "tsid": tsid},

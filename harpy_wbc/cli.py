@@ -98,8 +98,8 @@ def _cmd_info(args) -> int:
     from harpy_wbc import native
 
     figures = robot_figures(load_harpy(args.urdf))
-    figures["wbc_tick_backend"] = ("C++ (harpy_wbc.native)" if native.available()
-                                   else "Python (the C++ tick is not installed or HARPY_WBC_NATIVE=0)")
+    figures["wbc_tick_backend"] = ("compiled (harpy_wbc.native)" if native.available()
+                                   else "not installed: reinstall with `pip install -e .` (needs a C++17 compiler)")
     if args.json:
         _write_json(figures, args.json)
         if args.json == "-":
@@ -344,10 +344,8 @@ def _cmd_bench(args) -> int:
         if args.json == "-":
             return 0
     w, p = report["wbc_tick_us"], report["peer_task_us"]
-    py = report["wbc_python_tick_us"]
-    print(f"full Harpy QP tick ({report['wbc_backend']}): median {w['median']} us, p99 {w['p99']} us over {report['ticks']} ticks")
+    print(f"full Harpy QP tick: median {w['median']} us, p99 {w['p99']} us over {report['ticks']} ticks")
     print("  breakdown (median us): " + ", ".join(f"{k} {v}" for k, v in report["wbc_breakdown_us"].items()))
-    print(f"  the same tick on the Python path: median {py['median']} us, p99 {py['p99']} us")
     print(f"peer task set, ours: median {p['median']} us, p99 {p['p99']} us")
     for name, peer in report["peers"].items():
         t = peer["tick_us"]

@@ -62,7 +62,6 @@ class WbcController:
         config: the QP's weights, gains and margins (``config.dt`` must be the plant's control period).
         solver: the QP backend (:class:`~harpy_wbc.wbc.controller.WholeBodyQp`).
         governor: optional, ``(t, state, refs) -> refs``.
-        native: the QP in C++ (None: when installed; False: the Python path).
         estimator: optional, ``(measurement, contact_plan) -> (q, v)``, already reset to the start pose; None reads
             the base's pose and twist from the measurement (the simulator's truth).
     """
@@ -70,14 +69,14 @@ class WbcController:
     drive_mode = WholeBodyQp.drive_mode
 
     def __init__(self, robot: HarpyModel, reference: Planner, config: WbcConfig | None = None, solver: str = "daqp",
-                 governor: Governor | None = None, native: bool | None = None, estimator: Estimator | None = None):
+                 governor: Governor | None = None, estimator: Estimator | None = None):
         self.robot = robot
         self.estimator = estimator
         self.reference = reference
         self.governor = governor
         self.gate = MeasurementGate(robot)  # no non-finite or impossible sample reaches a filter or a plan
-        self.qp = WholeBodyQp(robot, config, solver=solver, native=native)
-        self.state = RobotState(robot, native=native)
+        self.qp = WholeBodyQp(robot, config, solver=solver)
+        self.state = RobotState(robot, native=True)
         self.fans = FanMonitor(self.qp.builder.beta)
         self.contact_plan = {"left": 1.0, "right": 1.0}  # the last tick's planned contact weights (the estimator's)
         self.estimate: tuple[float, np.ndarray, np.ndarray] | None = None  # (t, q, v) the last tick used

@@ -42,7 +42,7 @@ def test_a_sweep_writes_a_row_per_run_and_resumes(local_sweep):
                                                                                   (4.0, 180.0)}
     for r in rows:
         assert r["error"] is None and isinstance(r["recovered"], bool) and r["success"] == r["recovered"]
-        assert r["provenance_version"] and r["provenance_wbc_tick_backend"] in ("C++", "Python")
+        assert r["provenance_version"] and r["provenance_wbc_tick_backend"] == "compiled"
     again = _cli(*SWEEP, "--out", str(out))
     assert again.returncode == 0 and again.stdout.splitlines()[0] == "0 to run, 4 done already"
     assert len(_rows(out)) == 4

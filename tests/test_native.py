@@ -1,6 +1,7 @@
-"""The C++ tick (harpy_wbc.native) against the Python reference: the same state, the same QP, the same command."""
+"""The compiled tick (harpy_wbc.native) against independent checks: Pinocchio's Python bindings for the state, the
+rigid-body dynamics and the limits for the QP's rows, a second solver for its minimum."""
 
-import os
+import math
 
 import numpy as np
 import pinocchio as pin
@@ -8,10 +9,9 @@ import pytest
 
 from harpy_wbc import native
 from harpy_wbc.errors import ParameterError
-from harpy_wbc.model.robot import load_harpy
-from harpy_wbc.stack import WbcController
-from harpy_wbc.wbc.controller import StandingReference
-from harpy_wbc.wbc.problem import References, WbcBuilder, WbcConfig
+from harpy_wbc.model.robot import ACTUATED_JOINTS, SPRING_JOINTS, load_harpy
+from harpy_wbc.wbc.problem import References, WbcBuilder, WbcConfig, inscribed_friction
+from harpy_wbc.wbc.solve import WbcSolver
 from harpy_wbc.wbc.state import RobotState
 
 RNG = np.random.default_rng(11)
@@ -19,9 +19,7 @@ RNG = np.random.default_rng(11)
 
 @pytest.fixture(scope="module")
 def built():
-    """The compiled module: installed by ``pip install`` (a missing one fails here, unless HARPY_WBC_NATIVE=0)."""
-    if os.environ.get("HARPY_WBC_NATIVE", "1") == "0":
-        pytest.skip("the C++ tick is switched off (HARPY_WBC_NATIVE=0)")
+    """The compiled module: installed by ``pip install`` (a missing one fails here)."""
     return native.load(required=True)
 
 
@@ -60,7 +58,7 @@ def _random_refs(robot, state, variant):
     return refs
 
 
-def test_the_cpp_state_matches_pinocchio_in_python(built):
+def test_the_compiled_state_matches_pinocchio_in_python(built):
     robot = load_harpy()
     py_state, cpp_state = RobotState(robot, native=False), RobotState(robot, native=True)
     for _ in range(5):
@@ -77,64 +75,90 @@ def test_the_cpp_state_matches_pinocchio_in_python(built):
                 np.testing.assert_allclose(b.thruster[frame][key], a.thruster[frame][key], atol=1e-10, err_msg=key)
 
 
+def _dynamics_residual(robot, q, v, sol):
+    """M dv + h - (S^T tau + Jc^T f + J_t^T R t + tau_passive + E lambda), every term from Pinocchio's Python
+    bindings and the parameter file: the solution's rigid-body dynamics, independent of the compiled rows."""
+    model, data = robot.model, robot.model.createData()
+    lhs = pin.rnea(model, data, q, v, sol.dv)
+    pin.computeJointJacobians(model, data, q)
+    pin.framesForwardKinematics(model, data, q)
+    lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+    offset = np.array([0.0, 0.0, -robot.params.geometry.foot_radius])
+    rhs = np.zeros(model.nv)
+    for i, side in enumerate(("left", "right")):
+        jac = pin.getFrameJacobian(model, data, robot.frame_ids[f"{side}_foot"], lwa)
+        rhs += (jac[:3] + np.cross(jac[3:].T, offset).T).T @ sol.forces[i]  # the force at the sphere's bottom
+        fid = robot.frame_ids[f"{side}_thruster"]
+        force = data.oMf[fid].rotation @ np.array([sol.thrust[i, 0], 0.0, sol.thrust[i, 1]])
+        rhs += pin.getFrameJacobian(model, data, fid, lwa)[:3].T @ force
+    act = [robot.v_index[n] for n in ACTUATED_JOINTS]
+    rhs[act] += sol.torque - robot.params.drive.joint_damping * v[act]
+    spring = robot.params.ankle_spring
+    for k, name in enumerate(SPRING_JOINTS):
+        vi, qi = robot.v_index[name], robot.q_index[name]
+        rhs[vi] += -(spring.preload + spring.stiffness * q[qi]) - spring.damping * v[vi] + sol.stop_forces[k]
+    return lhs - rhs
+
+
 @pytest.mark.parametrize("variant", range(8))
-def test_the_cpp_builder_writes_the_python_builders_qp(built, variant):
-    """Same state, same references: every matrix, bound and task row agrees (contacts ramped, a swing foot,
-    tilted contact frames, a thrust plan, a failed fan, springs on and off their stops, spring loads asked for, this
-    tick's own weight on the feet's forces)."""
+def test_every_row_of_the_compiled_build_holds_in_its_solution(built, variant):
+    """Ramped contacts, a swing foot, tilted contact frames, a thrust plan, a failed fan, springs on and off their
+    stops, spring loads asked for, this tick's own weight on the feet's forces: the solution obeys the rigid-body
+    dynamics (Pinocchio's RNEA), its contacts' friction pyramids and ramps, the torque, thrust and gimbal limits,
+    and a failed fan is held at zero; a second solver (proxsuite) finds the same minimum."""
     robot = load_harpy()
     config = WbcConfig(min_collective_thrust=5.0 if variant % 2 else 0.0, gimbal_hold_slew=5.0 if variant == 7 else 0.0,
                        torso_yaw_share=0.1 if variant % 3 == 2 else 1.0)
     config.weights = dict(config.weights, spring_damping=1.0 if variant % 3 == 1 else 0.0,
                           thrust_net_horizontal=0.5 if variant % 2 else 0.0)
-    py_builder, cpp_builder = WbcBuilder(robot, config, native=False), WbcBuilder(robot, config)
-    for fan in (py_builder, cpp_builder):
-        fan.fan_enabled[1] = variant != 5
+    builder = WbcBuilder(robot, config)
+    builder.fan_enabled[1] = variant != 5
     q, v = _random(robot, spring=(0.004, 0.0) if variant % 2 else (0.0, 0.003))
-    py_state, cpp_state = RobotState(robot, native=False).update(q, v), RobotState(robot, native=True).update(q, v)
-    refs = _random_refs(robot, py_state, variant)
-    a = py_builder.build(py_state, refs)
-    a = {k: np.array(getattr(a, k)) for k in ("H", "g", "G", "glo", "gup", "lb", "ub")} | {
-        "K": a.task_rows[0].copy(), "k": a.task_rows[1].copy(), "t0": a.torque_map[1].copy(), "tasks": a.tasks,
-        "mags": a.thrust_lag[1].copy()}
-    b = cpp_builder.build(cpp_state, refs)
-    for key in ("H", "g", "G", "glo", "gup", "lb", "ub"):
-        np.testing.assert_allclose(getattr(b, key), a[key], atol=1e-9, rtol=1e-12, err_msg=key)
-    np.testing.assert_allclose(b.task_rows[0], a["K"], atol=1e-9, err_msg="K")
-    np.testing.assert_allclose(b.task_rows[1], a["k"], atol=1e-9, err_msg="k")
-    np.testing.assert_allclose(b.torque_map[1], a["t0"], atol=1e-9)
-    np.testing.assert_allclose(b.thrust_lag[1], a["mags"], atol=1e-12)
-    assert b.tasks == a["tasks"]
+    v *= 0.3
+    state = RobotState(robot, native=True).update(q, v)
+    refs = _random_refs(robot, state, variant)
+    problem = builder.build(state, refs)
+    sol = WbcSolver("daqp").solve(problem)
+    assert sol.ok, sol.diagnosis
+    np.testing.assert_allclose(_dynamics_residual(robot, q, v, sol), 0.0, atol=1e-6)
+    mu = inscribed_friction(robot.params.contact.friction, config.friction_margin)
+    for i, side in enumerate(("left", "right")):
+        alpha = refs.contact.get(side, 0.0)
+        if alpha == 0.0:
+            np.testing.assert_allclose(sol.forces[i], 0.0, atol=1e-9)
+            continue
+        rotation = np.eye(3) if refs.contact_rotation is None else refs.contact_rotation[side]
+        f = rotation.T @ sol.forces[i]  # in the contact frame
+        assert alpha * config.min_normal_force - 1e-6 <= f[2] <= alpha * config.max_normal_force + 1e-6
+        assert abs(f[0]) <= mu * f[2] + 1e-6 and abs(f[1]) <= mu * f[2] + 1e-6
+    assert np.all(np.abs(sol.torque) <= builder.tau_max + 1e-6)
+    gamma, t_max = robot.params.thruster.gimbal_range, robot.params.thruster.max_thrust
+    assert np.all(sol.thrust[:, 1] >= -1e-9) and np.all(np.abs(sol.thrust[:, 0]) <= math.tan(gamma) * sol.thrust[:, 1] + 1e-6)
+    assert np.all(np.linalg.norm(sol.thrust, axis=1) <= t_max + 1e-6)
+    if variant == 5:
+        np.testing.assert_allclose(sol.thrust[1], 0.0, atol=1e-9)
+    assert np.all(sol.stop_forces >= -1e-9)
+    other = WbcSolver("proxsuite").solve(problem)
+    assert other.ok
+
+    def cost(x):
+        return 0.5 * x @ problem.H @ x + problem.g @ x
+
+    assert abs(cost(sol.x) - cost(other.x)) <= 1e-4 * max(1.0, abs(cost(other.x)))
 
 
-def test_the_cpp_and_python_controllers_send_the_same_command(built):
-    """A pushed stand's measurements through both paths give the same torques and thrust (to solver accuracy)."""
-    from harpy_wbc.bench import record_states
-
-    robot = load_harpy()
-    com = RobotState(robot, native=False).update(robot.q_neutral, np.zeros(robot.model.nv)).com.copy()
-    ref = StandingReference(com=com, posture=robot.q_neutral.copy())
-    py, cpp = WbcController(robot, ref), WbcController(robot, ref)
-    py.state, py.builder = RobotState(robot, native=False), WbcBuilder(robot, py.config, native=False)
-    assert cpp.state.native is not None and py.state.native is None
-    for m in record_states(200)[::10]:
-        a, b = py(m), cpp(m)
-        np.testing.assert_allclose(b.joint_torque, a.joint_torque, atol=1e-5)
-        np.testing.assert_allclose(b.thrust, a.thrust, atol=1e-5)
-
-
-def test_a_model_changed_in_python_is_not_run_in_cpp(built):
+def test_a_model_changed_in_python_is_refused_by_the_qp(built):
     robot = load_harpy()
     robot.model.inertias[1].mass += 0.5  # the torso, heavier than its URDF says
     with pytest.warns(UserWarning, match="changed"):
         assert RobotState(robot).native is None
     with pytest.raises(ParameterError, match="changed"):
         RobotState(robot, native=True)
+    with pytest.raises(ParameterError, match="changed"):
+        WbcBuilder(robot)
 
 
-def test_the_cpp_solve_matches_daqp_from_python_and_diagnoses_an_infeasible_qp(built):
-    from harpy_wbc.wbc.solve import WbcSolver
-
+def test_the_compiled_solve_matches_daqp_from_python_and_diagnoses_an_infeasible_qp(built):
     robot = load_harpy()
     q, v = _random(robot)
     state = RobotState(robot, native=True).update(q, v)

@@ -27,7 +27,7 @@ def robot():
 
 
 def _standing_problem(robot, builder):
-    state = RobotState(robot, native=builder.native).update(robot.q_neutral, np.zeros(robot.model.nv))
+    state = RobotState(robot).update(robot.q_neutral, np.zeros(robot.model.nv))
     return state, builder.build(state, References(com=state.com.copy(), posture=robot.q_neutral.copy()))
 
 
@@ -47,15 +47,14 @@ def test_an_unknown_weight_or_task_name_is_refused_by_name(robot):
         builder.remove_task("foot_yaw")
 
 
-@pytest.mark.parametrize("native", [False, None])
-def test_a_weight_changed_at_run_time_reaches_the_next_build(robot, native):
-    builder = WbcBuilder(robot, WbcConfig(), native=native)
+def test_a_weight_changed_at_run_time_reaches_the_next_build(robot):
+    builder = WbcBuilder(robot, WbcConfig())
     _, first = _standing_problem(robot, builder)
     H_before = first.H.copy()
     builder.set_weight("com", 0.0)
     builder.config.weights["posture"] = 30.0
     _, changed = _standing_problem(robot, builder)
-    _, fresh = _standing_problem(robot, WbcBuilder(robot, WbcConfig(weights={"com": 0.0, "posture": 30.0}), native=native))
+    _, fresh = _standing_problem(robot, WbcBuilder(robot, WbcConfig(weights={"com": 0.0, "posture": 30.0})))
     assert not np.allclose(changed.H, H_before)
     np.testing.assert_allclose(changed.H, fresh.H, rtol=1e-12, atol=1e-12)
     np.testing.assert_allclose(changed.g, fresh.g, rtol=1e-12, atol=1e-12)
@@ -75,9 +74,8 @@ class _KneeAcceleration:
         return A, np.array([self.target])
 
 
-@pytest.mark.parametrize("native", [False, None])
-def test_a_python_task_moves_the_solution_to_its_target(robot, native):
-    builder = WbcBuilder(robot, WbcConfig(), native=native)
+def test_a_python_task_moves_the_solution_to_its_target(robot):
+    builder = WbcBuilder(robot, WbcConfig())
     solver = WbcSolver("daqp", max_thrust=robot.params.thruster.max_thrust, gimbal_range=builder.gimbal)
     knee = robot.v_index["left_knee"]
     _, problem = _standing_problem(robot, builder)
@@ -98,7 +96,7 @@ def test_a_python_task_moves_the_solution_to_its_target(robot, native):
 
 
 def test_a_task_with_rows_of_the_wrong_shape_is_refused_by_name(robot):
-    builder = WbcBuilder(robot, WbcConfig(), native=False)
+    builder = WbcBuilder(robot, WbcConfig())
     bad = type("Bad", (), {"name": "bad", "weight": 1.0, "rows": lambda self, s, r, layout: (np.zeros((2, 3)), np.zeros(2))})()
     builder.add_task(bad)
     with pytest.raises(ParameterError, match="task 'bad'"):

@@ -174,16 +174,11 @@ def test_contact_ramp_bounds_the_normal_force(robot):
     assert sol.ok and np.all(np.abs(sol.forces[0]) < 1e-9)  # a swing foot gets no force
 
 
-@pytest.mark.parametrize("native", [False, True])
-def test_a_contact_weight_within_rounding_of_zero_is_a_foot_out(robot, native):
+def test_a_contact_weight_within_rounding_of_zero_is_a_foot_out(robot):
     """A double support's ramp ends at 1e-13 in floating point, not at 0: that foot is out of contact, the same QP as
     at 0 (an active foot held to 2e-11 N made DAQP find the QP infeasible: 10 ticks in 10 000 stepping in place)."""
-    from harpy_wbc import native as native_tick
-
-    if native and native_tick.load() is None:
-        pytest.skip("the C++ tick is disabled (HARPY_WBC_NATIVE=0)")
-    state = RobotState(robot, native=native).update(robot.q_neutral, np.zeros(robot.model.nv))
-    builder = WbcBuilder(robot, native=native)
+    state = RobotState(robot).update(robot.q_neutral, np.zeros(robot.model.nv))
+    builder = WbcBuilder(robot)
     built = []
     for weight in (0.0, 1e-13):
         refs = References(com=state.com.copy(), posture=robot.q_neutral, contact={"left": 1.0, "right": weight})
@@ -294,8 +289,7 @@ def test_thrust_share_cap_holds_and_respects_the_lag(robot):
         assert sol.thrust[:, 1].sum() <= max(cap, floor) * 1.001 + 1e-6
 
 
-@pytest.mark.parametrize("native", [False, True])
-def test_the_thrust_share_cap_never_cuts_below_what_the_lag_leaves(robot, native):
+def test_the_thrust_share_cap_never_cuts_below_what_the_lag_leaves(robot):
     """The cap on the fans' collective t_z is never below the smallest collective the lag rows allow (found here
     independently by a linear program over the thrust rows alone), and never forces the gimbals to tilt: it
     admits the spin-down along the previous directions. The landing of the 0.5 m jump had the fans at 17 N
@@ -303,12 +297,8 @@ def test_the_thrust_share_cap_never_cuts_below_what_the_lag_leaves(robot, native
     infeasible."""
     from scipy.optimize import linprog
 
-    from harpy_wbc import native as native_tick
-
-    if native and native_tick.load() is None:
-        pytest.skip("the C++ tick is disabled (HARPY_WBC_NATIVE=0)")
-    state = RobotState(robot, native=native).update(robot.q_neutral, np.zeros(robot.model.nv))
-    builder = WbcBuilder(robot, WbcConfig(max_thrust_fraction=0.3), native=native)
+    state = RobotState(robot).update(robot.q_neutral, np.zeros(robot.model.nv))
+    builder = WbcBuilder(robot, WbcConfig(max_thrust_fraction=0.3))
     cases = [((16.95, 0.0), (17.27, 0.0246))] + [
         tuple((float(RNG.uniform(0.0, 50.0)), float(RNG.uniform(-0.5, 0.5))) for _ in range(2)) for _ in range(12)]
     for (m_l, g_l), (m_r, g_r) in cases:
@@ -328,11 +318,10 @@ def test_the_thrust_share_cap_never_cuts_below_what_the_lag_leaves(robot, native
         assert WbcSolver().solve(p).ok
 
 
-@pytest.mark.parametrize("native", [False, True])
-def test_a_fan_out_of_use_is_held_at_zero_whatever_it_still_makes(robot, native):
+def test_a_fan_out_of_use_is_held_at_zero_whatever_it_still_makes(robot):
     """A fan found failed (or weak) may still spin: the QP holds it at zero and stays feasible."""
-    state = RobotState(robot, native=native if native is False else None).update(robot.q_neutral, np.zeros(robot.model.nv))
-    builder = WbcBuilder(robot, WbcConfig(max_thrust_fraction=0.3), native=native if native is False else None)
+    state = RobotState(robot).update(robot.q_neutral, np.zeros(robot.model.nv))
+    builder = WbcBuilder(robot, WbcConfig(max_thrust_fraction=0.3))
     builder.fan_enabled[0] = False
     refs = References(com=state.com.copy(), posture=robot.q_neutral, thrust_prev=np.array([[0.0, 12.0], [0.0, 6.0]]))
     sol = WbcSolver().solve(builder.build(state, refs))
@@ -340,15 +329,14 @@ def test_a_fan_out_of_use_is_held_at_zero_whatever_it_still_makes(robot, native)
     assert np.allclose(sol.thrust[0], 0.0) and sol.thrust[1, 1] >= builder.beta * 6.0 - 1e-6
 
 
-@pytest.mark.parametrize("native", [False, True])
-def test_held_gimbals_let_the_horizontal_thrust_only_decay(robot, native):
+def test_held_gimbals_let_the_horizontal_thrust_only_decay(robot):
     """``hold_gimbals``: a thrust plan asking for more tilt (6 N horizontal each way) gets it without the hold; with it, each
     fan's horizontal thrust stays within what its lag leaves of the previous one, beta |t_x,prev|, and the QP stays
     feasible."""
-    state = RobotState(robot, native=None if native else False).update(robot.q_neutral, np.zeros(robot.model.nv))
+    state = RobotState(robot).update(robot.q_neutral, np.zeros(robot.model.nv))
     config = WbcConfig()
     config.weights = dict(config.weights, thrust_tracking=100.0)  # the plan outweighs the tasks it disturbs
-    builder = WbcBuilder(robot, config, native=None if native else False)
+    builder = WbcBuilder(robot, config)
     prev = np.array([[2.0, 12.0], [0.0, 10.0]])
     for hold in (False, True):
         refs = References(com=state.com.copy(), posture=robot.q_neutral, thrust_prev=prev,
@@ -362,7 +350,7 @@ def test_held_gimbals_let_the_horizontal_thrust_only_decay(robot, native):
             assert np.all(np.abs(sol.thrust[:, 0]) > bound + 0.05), sol.thrust
     # with a slew the tilt may grow, by at most gimbal_hold_slew dt a tick
     config.gimbal_hold_slew = 20.0
-    builder = WbcBuilder(robot, config, native=None if native else False)
+    builder = WbcBuilder(robot, config)
     refs.hold_gimbals = True
     sol = WbcSolver().solve(builder.build(state, refs))
     assert sol.ok, sol.diagnosis
@@ -372,15 +360,14 @@ def test_held_gimbals_let_the_horizontal_thrust_only_decay(robot, native):
         WbcConfig(gimbal_hold_slew=-1.0)
 
 
-@pytest.mark.parametrize("native", [False, True])
-def test_the_thrust_turns_no_faster_than_the_gimbal_servo(robot, native):
+def test_the_thrust_turns_no_faster_than_the_gimbal_servo(robot):
     """With the gimbals' angles now (``gimbal_prev``), a plan asking each fan for a tilt far from them gets at most
     ``gimbal_rate dt`` of turn this tick: the thrust's direction and the gimbal command stay in that wedge (and inside
     the range at a stop); without ``gimbal_prev`` the whole cone is open. A fan with no thrust turns toward 0."""
-    state = RobotState(robot, native=None if native else False).update(robot.q_neutral, np.zeros(robot.model.nv))
+    state = RobotState(robot).update(robot.q_neutral, np.zeros(robot.model.nv))
     config = WbcConfig()
     config.weights = dict(config.weights, thrust_tracking=100.0)
-    builder = WbcBuilder(robot, config, native=None if native else False)
+    builder = WbcBuilder(robot, config)
     th = robot.params.thruster
     step = th.gimbal_rate * config.dt
     prev_angle = np.array([0.1, th.gimbal_range - 0.5 * step])
@@ -414,7 +401,7 @@ def test_a_softer_yaw_share_weighs_only_the_torsos_yaw_row(robot):
                       base_rotation=pin.exp3(np.array([0.05, -0.03, 0.2])))
     rows = {}
     for share in (1.0, 0.1):
-        p = WbcBuilder(robot, WbcConfig(torso_yaw_share=share), native=False).build(state, refs)
+        p = WbcBuilder(robot, WbcConfig(torso_yaw_share=share)).build(state, refs)
         K, k = p.task_rows
         torso = p.tasks["torso"][0]
         rows[share] = (K[torso].copy(), k[torso].copy())

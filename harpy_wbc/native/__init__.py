@@ -5,14 +5,14 @@ per-tick rows of :meth:`harpy_wbc.wbc.problem.WbcBuilder.build`, and solves the 
 the Pinocchio headers and libraries that the ``pin`` wheel ships (its ``cmeel.prefix``) and Eigen from
 ``cmeel-eigen``. It is compiled at ``pip install`` by the package's build backend (scikit-build-core running
 ``CMakeLists.txt``; DAQP's C sources come from its published source package, checked by SHA-256) into the
-module ``harpy_wbc.native._wbc_tick``. ``HARPY_WBC_NATIVE=0`` runs the Python path instead (the same QP,
-``tests/test_native.py`` checks both give it); ``harpy-wbc info`` and ``harpy-wbc bench`` say which runs.
+module ``harpy_wbc.native._wbc_tick``. It is the only implementation of those rows: the whole-body QP needs it
+(:class:`NativeBuildError` at construction when it is missing). ``tests/test_native.py`` checks what it computes
+against Pinocchio's Python bindings, finite differences and the rigid-body dynamics of its solutions.
 """
 
 from __future__ import annotations
 
 import importlib
-import os
 
 from harpy_wbc.errors import HarpyError
 
@@ -26,15 +26,11 @@ class NativeBuildError(HarpyError):
 
 
 def load(required: bool = False):
-    """The compiled module, or None when it is not installed or ``HARPY_WBC_NATIVE=0`` (``required``: raise
-    :class:`NativeBuildError` instead of returning None)."""
+    """The compiled module, or None when it is not installed (``required``: raise :class:`NativeBuildError`
+    instead of returning None)."""
     global _loaded
     if _loaded is not None:
         return _loaded
-    if os.environ.get("HARPY_WBC_NATIVE", "1") == "0":
-        if required:
-            raise NativeBuildError("the compiled tick is switched off (HARPY_WBC_NATIVE=0)")
-        return None
     try:
         _loaded = importlib.import_module(MODULE)
     except ImportError as exc:

@@ -1,10 +1,10 @@
-// The whole-body tick's hot path in C++: the Pinocchio state of RobotState.update and the per-tick part of
-// WbcBuilder.build, written into the Python builder's own numpy buffers (no copies).
-//
-// The Python code in harpy_wbc/wbc/state.py and harpy_wbc/wbc/problem.py is the reference: this file mirrors
-// it line for line, and tests/test_native.py checks that both give the same matrices to 1e-10.
-// Constant rows (gimbal cones, chord directions, the spring-stop columns, the thrust-share row) are set up by
-// the Python builder once; only what changes per tick is written here. SI units, world frame, as there.
+// The whole-body tick in C++: the Pinocchio state of RobotState.update and every per-tick row and task of
+// WbcBuilder.build (the formulation is harpy_wbc/wbc/problem.py's module docstring), written into the Python
+// builder's own numpy buffers (no copies). This is the only implementation of those rows.
+// Constant rows (gimbal cones, chord directions, the spring-stop columns, the thrust-share row) and the gimbal
+// wedge are written by the Python builder; only what changes per tick is written here. SI units, world frame.
+// tests/test_native.py holds the state to Pinocchio's Python bindings and the rows to the rigid-body dynamics and
+// the limits of their solutions.
 
 #include <pinocchio/algorithm/center-of-mass.hpp>
 #include <pinocchio/algorithm/centroidal.hpp>
@@ -213,7 +213,7 @@ struct Builder {
     sense.assign(n + m_rows, 0);
   }
 
-  // Solves the bound QP with DAQP (as harpy_wbc.wbc.solve's Python path does) and unpacks the command.
+  // Solves the bound QP with DAQP (WbcSolver's other backends solve the same arrays) and unpacks the command.
   // x_out: the solution (n); sol: [torque (6), thrust command (2, N), gimbal (2, rad), largest constraint
   // violation, DAQP iterations]. Returns DAQP's exit flag (1: optimal).
   int solve(py::array_t<double> x_out, py::array_t<double> sol_out, double max_thrust, double gimbal_range) {

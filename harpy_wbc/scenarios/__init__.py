@@ -72,7 +72,7 @@ def provenance(setup: ScenarioSetup) -> dict:
     if qp is None:
         backend = "none (no whole-body QP)"
     else:
-        backend = "C++" if qp.builder.native is not False and native.available() else "Python"
+        backend = "compiled"
     plant = dataclasses.asdict(setup.plant.config)
     return {"version": __version__, "commit": commit, "wbc_tick_backend": backend,
             "native_available": native.available(), "plant": plant}

@@ -103,16 +103,14 @@ class WholeBodyQp:
         robot: the model.
         config: the QP's weights, gains and margins (``config.dt`` the plant's control period, s).
         solver: QP backend: ``"daqp"`` (default, by measurement), ``"proxsuite"``, or a qpsolvers name.
-        native: build and solve in C++ (:mod:`harpy_wbc.native`): None when installed, False the Python path.
     """
 
     drive_mode = "torque"
 
-    def __init__(self, robot: HarpyModel, config: WbcConfig | None = None, solver: str = "daqp",
-                 native: bool | None = None):
+    def __init__(self, robot: HarpyModel, config: WbcConfig | None = None, solver: str = "daqp"):
         self.robot = robot
         self.config = config or WbcConfig()
-        self.builder = WbcBuilder(robot, self.config, native=native)
+        self.builder = WbcBuilder(robot, self.config)
         p = robot.params
         self.solver = WbcSolver(solver, max_thrust=p.thruster.max_thrust, gimbal_range=self.builder.gimbal)
         self.tau_max = p.drive.peak_torque

@@ -43,14 +43,13 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-import pinocchio as pin
 
 from harpy_wbc import native as native_tick
 from harpy_wbc.errors import ParameterError, UnknownNameError, is_nonnegative_number
 from harpy_wbc.model.robot import ACTUATED_JOINTS, SPRING_JOINTS, HarpyModel
-from harpy_wbc.wbc.state import RobotState
+from harpy_wbc.wbc.state import RobotState, native_state_prototype
 from harpy_wbc.wbc.task import Task
-from harpy_wbc.world.constants import GRAVITY, SIDES
+from harpy_wbc.world.constants import SIDES
 
 SPRING_STOP_TOLERANCE = 1e-3  # m
 
@@ -285,8 +284,6 @@ class WbcProblem:
     gimbal_bounds: np.ndarray | None = None  # per fan, the [lowest, highest] gimbal angle reachable this tick (rad)
 
 
-_EYE = np.eye(3)
-_UP = np.array([0.0, 1.0])
 GIMBAL_WEDGE_MIN_THRUST = 0.5  # N: a fan making less is given the whole gimbal cone (see WbcBuilder._gimbal_wedge)
 BIG = 1e20  # stands for infinity in bounds (proxsuite and daqp both take it)
 
@@ -294,14 +291,23 @@ BIG = 1e20  # stands for infinity in bounds (proxsuite and daqp both take it)
 class WbcBuilder:
     """Builds the whole-body QP of one tick from a :class:`RobotState` and :class:`References`.
 
-    Arrays are allocated once and written into each tick. When the state runs on the C++ tick
-    (``state.native``), the per-tick rows are written by its C++ twin into the same arrays (the constant
-    rows stay this class's); ``native=False`` keeps the Python path. The config is read at the first build.
+    Arrays are allocated once and written into each tick. Each row has one implementation: the rows that never
+    change (gimbal cone, thrust chords, spring stops, the thrust share) are written here at construction, a
+    fan's gimbal wedge by :meth:`_gimbal_wedge`, and every per-tick row and task by the compiled builder
+    (``harpy_wbc/native/wbc_tick.cpp``) into the same arrays. A task written in Python
+    (:class:`~harpy_wbc.wbc.task.Task`) adds its rows after them. The config is read at the first build and
+    again after a weight changes.
+
+    Raises:
+        NativeBuildError: the compiled part is not installed.
+        ParameterError: the model was changed in Python after loading (the compiled rows use the URDF's).
     """
 
-    def __init__(self, robot: HarpyModel, config: WbcConfig | None = None, native: bool | None = None):
+    def __init__(self, robot: HarpyModel, config: WbcConfig | None = None):
         self.robot = robot
-        self.native = native
+        native_tick.load(required=True)
+        self._state_prototype = native_state_prototype(robot)
+        self._own_state = None  # a compiled state for a caller's Python RobotState (made at its first build)
         self._native_builder = None
         self._task_layouts: dict = {}  # _task_key -> (tasks, rows): the config is read at the first build, so they keep
         self.config = config or WbcConfig()
@@ -341,8 +347,6 @@ class WbcBuilder:
         self.chords = [((angles[k] + angles[k + 1]) / 2, (angles[k + 1] - angles[k]) / 2) for k in range(n_seg)]
         self._chord_cos = np.array([math.cos(half) for _, half in self.chords])
         self._chord_min = float(self._chord_cos.min())
-        self._thrust_idx = np.arange(self.n)[self.layout.thrusts]
-        self._force_idx = np.arange(self.n)[self.layout.forces]
         # fixed sizes, allocated once: G = [A; C] and its bounds, so a dense solver gets one matrix
         self.n_eq = len(self.unact_v)  # the floating base's and the springs' rows of the dynamics: equalities
         self.n_in = 6 + 2 * 5 + 2 * (2 + len(self.chords) + 1) + 2 + 1
@@ -359,15 +363,10 @@ class WbcBuilder:
             self.G[int(np.where(self._dyn_order == vi)[0][0]), L.stop(k)] = -1.0
         self.K = np.zeros((40, nv))
         self.k = np.zeros(40)
-        self._select_base_angular = np.zeros((3, nv))
-        self._select_base_angular[:, 3:6] = np.eye(3)
-        self._select_actuated = np.zeros((6, nv))
-        self._select_actuated[np.arange(6), self.act_v] = 1.0
         self.H_const = None
         self._weights_seen = None  # (the weights mapping, its version) the constant cost was built with
         self._user_tasks: dict = {}  # name -> Task (harpy_wbc.wbc.task), in the order added
         self.fan_enabled = [True, True]  # [left, right]; a fan found failed is left out of the allocation
-        self._friction_key: list = [None, None]
         # row blocks (indices into G)
         r = self.n_eq
         self.rows = {"dynamics": slice(0, self.n_eq), "torque_limits": slice(r, r + 6)}
@@ -491,15 +490,24 @@ class WbcBuilder:
             tasks["thrust_net_horizontal"] = (None, w["thrust_net_horizontal"])
         return tasks, r
 
+    def _compiled_state(self, s: RobotState):
+        """The compiled state of ``s``: its own, or (for a Python :class:`RobotState`) this builder's, updated."""
+        if s.native is not None:
+            return s.native
+        if self._own_state is None:
+            self._own_state = type(self._state_prototype)(self._state_prototype)
+        self._own_state.update(np.asarray(s.q, dtype=float), np.asarray(s.v, dtype=float))
+        return self._own_state
+
     def _build_native(self, s: RobotState, refs: References) -> WbcProblem:
-        """:meth:`build` by the C++ twin: it reads the references and writes the rows into this builder's buffers."""
+        """:meth:`build`'s rows, written by the compiled builder into this builder's buffers."""
         if self._native_builder is None:
             self._setup_native()
-        n_rows = self._native_builder.build_refs(s.native, refs, self.config.max_thrust_fraction, self.fan_enabled[0],
+        n_rows = self._native_builder.build_refs(self._compiled_state(s), refs, self.config.max_thrust_fraction, self.fan_enabled[0],
                                                  self.fan_enabled[1])
         tasks, expected = self._layout(refs, refs.feet_in_contact())
         if n_rows != expected:
-            raise RuntimeError(f"the C++ builder wrote {n_rows} task rows, the layout has {expected}")
+            raise RuntimeError(f"the compiled builder wrote {n_rows} task rows, the layout has {expected}")
         problem = self._native_problem
         if problem is None:  # one record, refilled each tick (its arrays are the buffers, valid until the next build)
             G, glo, gup, n_eq, out = self.G, self.glo, self.gup, self.n_eq, self._native_out
@@ -525,7 +533,6 @@ class WbcBuilder:
             H[idx[ts], idx[ts]] += w["thrust_effort"] + w["thrust_smoothness"]
         self.H_const = H
         self._g = np.zeros(n)
-        self._sqrt_w = {name: math.sqrt(value) for name, value in w.items()}
 
     def build(self, s: RobotState, refs: References) -> WbcProblem:
         """The QP of one tick (see the module docstring for the formulation).
@@ -543,225 +550,9 @@ class WbcBuilder:
         f_reg = refs.force_regularization
         if f_reg is not None and not is_nonnegative_number(f_reg):
             raise ParameterError(f"References.force_regularization must be a weight >= 0, got {f_reg!r}")
-        self._g[:] = 0.0  # each path writes only the entries its rows use
-        if s.native is not None and self.native is not False:
-            problem = self._build_native(s, refs)
-            problem.gimbal_bounds = self._gimbal_wedge(refs, problem.thrust_lag[1])
-            return self._add_user_tasks(problem, s, refs)
-        G, glo, gup, lb, ub, rows = self.G, self.glo, self.gup, self.lb, self.ub, self.rows
-        order = self._dyn_order
-        n_eq = self.n_eq
-
-        # ---- dynamics rows: M dv - Jc^T f - B t - E lambda = tau_p - h (+ tau on the actuated rows)
-        dyn, eq, act = slice(0, nv), slice(0, n_eq), slice(n_eq, nv)  # the dynamics rows: all, equalities, torques
-        G[dyn, :nv] = s.M[order]
-        feet = (s.foot["left_foot"], s.foot["right_foot"])
-        G[dyn, L.force(0)] = -feet[0]["Jc"].T[order]
-        G[dyn, L.force(1)] = -feet[1]["Jc"].T[order]
-        th_l, th_r = s.thruster["left_thruster"], s.thruster["right_thruster"]
-        G[dyn, L.thrust(0)] = -(th_l["J"].T @ th_l["R"][:, ::2])[order]
-        G[dyn, L.thrust(1)] = -(th_r["J"].T @ th_r["R"][:, ::2])[order]
-        k_s, c_s, f0 = self.spring
-        rhs = -s.h
-        rhs[self.spring_v] -= f0 + k_s * s.q[self.spring_q] + c_s * s.v[self.spring_v]
-        rhs[self.act_v] -= self.damping * s.v[self.act_v]
-        rhs = rhs[order]
-        glo[eq] = gup[eq] = rhs[eq]
-        t0 = -rhs[act]  # tau = T x + t0 with T = G[act]
-        glo[act] = -self.tau_max - t0
-        gup[act] = self.tau_max - t0
-
-        # ---- friction pyramids and normal-force ramps
-        lb[:] = -BIG
-        ub[:] = BIG
-        active = []
-        for i, side in enumerate(SIDES):
-            alpha = refs.contact.get(side, 0.0)
-            alpha = 0.0 if alpha < MIN_CONTACT_WEIGHT else (1.0 if alpha > 1.0 else float(alpha))
-            fr = rows[f"friction_{side}"].start
-            fs = L.force(i)
-            R = _EYE if refs.contact_rotation is None else refs.contact_rotation.get(side, _EYE)
-            key = (alpha > 0.0, 0 if R is _EYE else R.tobytes())
-            if key != self._friction_key[i]:
-                self._friction_key[i] = key
-                G[fr:fr + 5] = 0.0
-                if alpha > 0.0:
-                    Rt = R.T
-                    t1, t2, nrm = Rt[0], Rt[1], Rt[2]
-                    mu = self.mu_eff
-                    G[fr:fr + 5, fs] = [t1 - mu * nrm, -t1 - mu * nrm, t2 - mu * nrm, -t2 - mu * nrm, nrm]
-            if alpha > 0.0:
-                active.append(i)
-                glo[fr:fr + 4] = -BIG
-                gup[fr:fr + 4] = 0.0
-                glo[fr + 4] = alpha * cfg.min_normal_force
-                gup[fr + 4] = alpha * cfg.max_normal_force
-            else:
-                glo[fr:fr + 5] = -BIG
-                gup[fr:fr + 5] = BIG
-                lb[fs] = 0.0
-                ub[fs] = 0.0
-
-        # ---- thrust: gimbal cone (constant rows), reachable magnitude (spin-up lag), one way
-        beta = self.beta
-        prev = np.asarray(refs.thrust_prev, dtype=float).reshape(2, 2)
-        mags = np.sqrt((prev * prev).sum(axis=1))
-        n_ch = len(self.chords)
-        for j, side in enumerate(SIDES):
-            tr = rows[f"thrust_{side}"].start
-            ts = L.thrust(j)
-            gup[tr + 2:tr + 2 + n_ch] = (beta * mags[j] + (1.0 - beta) * self.t_max) * self._chord_cos
-            G[tr + 2 + n_ch, ts] = prev[j] / mags[j] if mags[j] > 1e-6 else _UP
-            # (a fan out of use is held at zero by its bounds: its lag, whatever it still makes, is not the QP's)
-            glo[tr + 2 + n_ch] = beta * mags[j] if cfg.use_thrusters and self.fan_enabled[j] else -BIG
-            lb[ts.start + 1] = 0.0  # t_z >= 0: fans push one way
-            if self.gimbal == 0.0:
-                lb[ts.start] = ub[ts.start] = 0.0
-            elif refs.hold_gimbals:  # the tilt decays with the lag, grows at most at the slew (beta t_prev stays feasible)
-                x = beta * abs(float(prev[j, 0])) + cfg.gimbal_hold_slew * cfg.dt + 1e-6
-                lb[ts.start], ub[ts.start] = -x, x
-            if not cfg.use_thrusters or not self.fan_enabled[j]:
-                lb[ts] = ub[ts] = 0.0
-
-        # ---- ankle springs on their preload stop: lambda >= 0 and s_ddot >= 0, else lambda = 0
-        sr = rows["spring_stops"].start
-        for k in range(2):
-            on_stop = s.q[self.spring_q[k]] < SPRING_STOP_TOLERANCE
-            glo[sr + k] = 0.0 if on_stop else -BIG
-            # a foot in the air stays on its stop (the preload holds it there): s_ddot = 0. Otherwise the
-            # stop force, free in the QP, would work as an actuator lifting the foot toward the ankle.
-            gup[sr + k] = 0.0 if (on_stop and k not in active) else BIG
-            lb[L.stop(k)] = 0.0
-            ub[L.stop(k)] = BIG if on_stop else 0.0
-
-        share = rows["thrust_share"].start
-        # the fans cannot spin down faster than their lag: the cap never asks for less than the spin-down along
-        # the previous direction leaves, t = beta |T_prev| u, whose vertical part is beta |T_prev| cos th. (Tilting
-        # could lower t_z further, but a cap at that minimum would force the gimbals to their stops: at the jump's
-        # landing, 25 N of horizontal thrust thrown backward.) The point is inside the cone and the magnitude
-        # rows, so the rows stay feasible together.
-        floor = 0.0
-        for j in range(2):
-            if mags[j] > 1e-6 and self.fan_enabled[j]:
-                floor += beta * prev[j, 1]
-        fraction = cfg.max_thrust_fraction if refs.max_thrust_fraction is None else refs.max_thrust_fraction
-        cap = max(fraction * self.mass * GRAVITY, floor * 1.0001 + 1e-9)
-        gup[share] = cap if active else BIG
-        # a required collective (the lunar scenario's weight relief), no more than the fans can reach this tick
-        enabled = self.fan_enabled
-        if cfg.min_collective_thrust > 0:
-            reach = sum((beta * mags[j] + (1.0 - beta) * self.t_max) * self._chord_min for j in range(2) if enabled[j])
-            glo[share] = min(cfg.min_collective_thrust, 0.98 * reach, 0.98 * gup[share])
-        else:
-            glo[share] = -BIG
-
-        # ---- joint limits through acceleration bounds
-        h = cfg.joint_limit_horizon
-        q = s.q[self.act_q]
-        v = s.v[self.act_v]
-        a_lo = np.maximum(2.0 * (self.q_lower - q - v * h) / (h * h), (-self.v_max - v) / cfg.dt)
-        a_hi = np.minimum(2.0 * (self.q_upper - q - v * h) / (h * h), (self.v_max - v) / cfg.dt)
-        lb[self.act_v] = np.minimum(a_lo, a_hi)  # already past a limit: decelerate as hard as allowed
-        ub[self.act_v] = a_hi
-
-        # ---- tasks on the accelerations, stacked: rows K (scaled by sqrt(w)), targets k
-        K, kk = self.K, self.k
-        r = 0
-        sq = self._sqrt_w
-        for i in active:
-            foot = feet[i]
-            K[r:r + 3] = sq["contact"] * foot["Jc"]
-            # damp the contact point's tangential velocity (slip); the ground, not the QP, stops its normal motion:
-            # asking for -kv v_n at a touchdown would ask the legs for an impact-sized push
-            vc = foot["Jc"] @ s.v
-            R = _EYE if refs.contact_rotation is None else refs.contact_rotation.get(SIDES[i], _EYE)
-            normal = R[:, 2]
-            vt = vc - (normal @ vc) * normal
-            kk[r:r + 3] = sq["contact"] * (-foot["contact_drift"] - cfg.contact_kv * vt)
-            r += 3
-        if w.get("spring_damping", 0.0) > 0:
-            # a landing foot's spring, pushed by the leg's momentum, overshoots far past its static compression and
-            # throws the body up (the spring force is passive: no single tick can cancel it); the legs damp it
-            for i in active:
-                vi = self.spring_v[i]
-                K[r, :] = 0.0
-                K[r, vi] = sq["spring_damping"]
-                kk[r] = sq["spring_damping"] * (-cfg.spring_kd * s.v[vi])
-                r += 1
-        a_com = refs.com_acceleration + cfg.com_kp * (refs.com - s.com) + cfg.com_kd * (refs.com_velocity - s.com_velocity)
-        K[r:r + 3] = sq["com"] * s.J_com
-        kk[r:r + 3] = sq["com"] * (a_com - s.com_drift)
-        r += 3
-        err = pin.log3(refs.base_rotation.T @ s.base_rotation)  # base frame
-        K[r:r + 3] = sq["torso"] * self._select_base_angular
-        kk[r:r + 3] = sq["torso"] * (-cfg.torso_kp * err + cfg.torso_kd * (refs.base_angular_velocity - s.v[3:6]))
-        if cfg.torso_yaw_share != 1.0:  # a softer yaw: with point feet the fans' differential tilt is what turns the body
-            f = math.sqrt(cfg.torso_yaw_share)
-            K[r + 2] *= f
-            kk[r + 2] *= f
-        r += 3
-        for i, side in enumerate(SIDES):
-            if side in refs.swing:
-                p_ref, v_ref, a_ref = refs.swing[side]
-                foot = feet[i]
-                a_des = a_ref + cfg.swing_kp * (p_ref - foot["position"]) + cfg.swing_kd * (v_ref - foot["J"] @ s.v)
-                K[r:r + 3] = sq["swing"] * foot["J"]
-                kk[r:r + 3] = sq["swing"] * (a_des - foot["drift"])
-                r += 3
-        if refs.posture is not None:
-            K[r:r + 6] = sq["posture"] * self._select_actuated
-            kk[r:r + 6] = sq["posture"] * (cfg.posture_kp * (refs.posture[self.act_q] - q) - cfg.posture_kd * v)
-            r += 6
-        if w["angular_momentum"] > 0:
-            K[r:r + 3] = sq["angular_momentum"] * s.A_g[3:6]
-            kk[r:r + 3] = sq["angular_momentum"] * (-cfg.angular_momentum_kd * s.momentum[3:6] - s.momentum_drift[3:6])
-            r += 3
-        if refs.spring_load is not None and w.get("spring_load", 0.0) > 0:
-            for i in active:
-                if SIDES[i] not in refs.spring_load:
-                    continue
-                vi, qi = self.spring_v[i], self.spring_q[i]
-                target = min(max((float(refs.spring_load[SIDES[i]]) - f0) / k_s, 0.0), self.spring_stroke)
-                K[r, :] = 0.0
-                K[r, vi] = sq["spring_load"]
-                kk[r] = sq["spring_load"] * (cfg.spring_load_kp * (target - s.q[qi]) - cfg.spring_load_kd * s.v[vi])
-                r += 1
-        Kr, kr = K[:r], kk[:r]
-        H = self.H_const.copy()
-        H[:nv, :nv] += Kr.T @ Kr
-        g = self._g
-        g[:nv] = -(Kr.T @ kr)
-        ts = L.thrusts
-        g[ts] = -w["thrust_smoothness"] * prev.reshape(4)
-        if refs.thrust_effort is not None:
-            H[self._thrust_idx, self._thrust_idx] += refs.thrust_effort - w["thrust_effort"]
-        if refs.force_regularization is not None:
-            H[self._force_idx, self._force_idx] += refs.force_regularization - w["force_regularization"]
-        if refs.thrust_ref is not None and w.get("thrust_tracking", 0.0) > 0:
-            wt = w["thrust_tracking"]
-            H[self._thrust_idx, self._thrust_idx] += wt
-            g[ts] -= wt * np.asarray(refs.thrust_ref, dtype=float).reshape(4)
-        wh = w.get("thrust_net_horizontal", 0.0)
-        if wh > 0 and active:
-            # with a foot down, the fans' net horizontal force (t_x,L + t_x,R - planned)^2 is penalised: the gimbals
-            # may turn the body (opposite tilts, yaw) but not push it along more than the LIP planner knows
-            xl, xr = L.thrust_x(0), L.thrust_x(1)
-            H[xl, xl] += wh
-            H[xr, xr] += wh
-            H[xl, xr] += wh
-            H[xr, xl] += wh
-            if refs.thrust_ref is not None:  # ... toward the plan's net horizontal force (a planned push)
-                net = float(np.asarray(refs.thrust_ref, dtype=float).reshape(4)[[0, 2]].sum())
-                g[xl] -= wh * net
-                g[xr] -= wh * net
-        tasks, expected = self._layout(refs, active)
-        if r != expected:
-            raise RuntimeError(f"the builder wrote {r} task rows, its task map has {expected}")
-
-        problem = WbcProblem(H=H, g=g, A=G[:n_eq], b=glo[:n_eq], C=G[n_eq:], l=glo[n_eq:], u=gup[n_eq:], lb=lb, ub=ub,
-                             eq_rows=self.eq_rows, in_rows=self.in_rows, tasks=tasks, task_rows=(Kr, kr),
-                             torque_map=(G[act], t0), layout=L, thrust_lag=(beta, mags), G=G, glo=glo, gup=gup,
-                             gimbal_bounds=self._gimbal_wedge(refs, mags))
+        self._g[:] = 0.0  # the compiled build writes only the entries its rows use
+        problem = self._build_native(s, refs)
+        problem.gimbal_bounds = self._gimbal_wedge(refs, problem.thrust_lag[1])
         return self._add_user_tasks(problem, s, refs)
 
     # ---- tasks by name --------------------------------------------------------------------------

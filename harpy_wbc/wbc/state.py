@@ -16,11 +16,12 @@ nonlinear effects ``h`` (Coriolis, centrifugal, gravity), and for each frame the
 
 All Jacobians are in ``LOCAL_WORLD_ALIGNED`` (frame origin, world axes).
 
-**Backends.** With the C++ tick built (:mod:`harpy_wbc.native`), ``update`` runs the same computation in
-C++ and the attributes are read-only views of its buffers (the small vectors a reference source keeps,
-positions, CoM and base pose, are copies); otherwise, or with ``native=False``, it runs in Python.
-At construction the C++ model is checked against the Python one (mass matrix and nonlinear effects at
-a test configuration): a model changed in Python after loading falls back to the Python path, with a warning.
+**Backends.** ``update`` runs in compiled code (:mod:`harpy_wbc.native`) and the attributes are read-only
+views of its buffers (the small vectors a reference source keeps, positions, CoM and base pose, are copies).
+``native=False`` computes the same quantities through Pinocchio's Python bindings: the independent reference
+the tests hold the compiled state to. At construction the compiled model is checked against the Python one
+(mass matrix and nonlinear effects at a test configuration): a model changed in Python after loading runs on
+the Python path, with a warning (the whole-body QP refuses it: its rows use the URDF's model).
 """
 
 from __future__ import annotations
@@ -31,7 +32,7 @@ import numpy as np
 import pinocchio as pin
 
 from harpy_wbc import native as native_tick
-from harpy_wbc.errors import ParameterError
+from harpy_wbc.errors import HarpyError, ParameterError
 from harpy_wbc.model.robot import BASE_FRAME, FOOT_FRAMES, THRUSTER_FRAMES, HarpyModel
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
@@ -41,37 +42,32 @@ def skew(w: np.ndarray) -> np.ndarray:
     return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
 
 
-def _native_prototype(robot: HarpyModel):
-    """The C++ state for ``robot`` (its URDF parsed once per robot and checked), or None with the reason.
+def native_state_prototype(robot: HarpyModel):
+    """The compiled state for ``robot``: its URDF parsed once per robot, checked against this module's Python path
+    (mass matrix and nonlinear effects at a test configuration).
 
-    The check compares the C++ mass matrix and nonlinear effects with this module's Python path at a test
-    configuration; a mismatch (a model changed in Python after loading) warns once.
+    Raises:
+        NativeBuildError: the compiled part is not installed.
+        ParameterError: the Python model was changed after loading, so the URDF's compiled model is not it.
     """
     cached = getattr(robot, "_native_prototype", None)
     if cached is not None:
         return cached
-    module = native_tick.load()
-    if module is None:
-        result = (None, "the C++ tick is not installed (pip install -e . compiles it) or HARPY_WBC_NATIVE=0")
-    else:
-        proto = module.State(str(robot.urdf_path), robot.model.armature.copy(), list(FOOT_FRAMES), list(THRUSTER_FRAMES),
-                             BASE_FRAME, robot.params.geometry.foot_radius)
-        reason = None
-        if (proto.nq, proto.nv) != (robot.model.nq, robot.model.nv):
-            reason = "the C++ model's dimensions differ from the Python model's"
-        else:
-            q = robot.q_neutral.copy()
-            q[7:] += 0.05
-            v = np.linspace(-0.3, 0.3, robot.model.nv)
-            reference = RobotState(robot, native=False).update(q, v)
-            proto.update(q, v)
-            if not (np.allclose(proto.M, reference.M, atol=1e-9) and np.allclose(proto.h, reference.h, atol=1e-9)):
-                reason = "the Python model was changed after loading (its mass matrix differs from the URDF's)"
-        if reason:
-            warnings.warn(f"RobotState: {reason}; using the Python path", stacklevel=3)
-        result = (None, reason) if reason else (proto, None)
-    robot._native_prototype = result
-    return result
+    module = native_tick.load(required=True)
+    proto = module.State(str(robot.urdf_path), robot.model.armature.copy(), list(FOOT_FRAMES), list(THRUSTER_FRAMES),
+                         BASE_FRAME, robot.params.geometry.foot_radius)
+    if (proto.nq, proto.nv) != (robot.model.nq, robot.model.nv):
+        raise ParameterError("the compiled model's dimensions differ from the Python model's")
+    q = robot.q_neutral.copy()
+    q[7:] += 0.05
+    v = np.linspace(-0.3, 0.3, robot.model.nv)
+    reference = RobotState(robot, native=False).update(q, v)
+    proto.update(q, v)
+    if not (np.allclose(proto.M, reference.M, atol=1e-9) and np.allclose(proto.h, reference.h, atol=1e-9)):
+        raise ParameterError("the Python model was changed after loading (its mass matrix differs from the URDF's); "
+                             "the whole-body QP's compiled rows use the URDF's model")
+    robot._native_prototype = proto
+    return proto
 
 
 class RobotState:
@@ -97,9 +93,13 @@ class RobotState:
         self._lower = np.tril_indices(self.nv, -1)
         self.native = None  # the C++ state, when in use
         if native is not False:
-            proto, reason = _native_prototype(robot)
-            if proto is None and native:
-                raise ParameterError(f"native=True, but {reason}")
+            try:
+                proto = native_state_prototype(robot)
+            except HarpyError as exc:
+                if native:
+                    raise ParameterError(f"native=True, but {exc}") from None
+                warnings.warn(f"RobotState: {exc}; using the Python path", stacklevel=2)
+                proto = None
             if proto is not None:
                 self.native = type(proto)(proto)
                 self._bind_native_views()
