@@ -116,6 +116,14 @@ def test_the_push_ratio_campaign_file_is_the_scripts_set_of_runs():
     assert all(r.duration == r.params["push_time"] + 4.0 for r in runs)
 
 
+@pytest.mark.parametrize("path", sorted((ROOT / "campaigns").glob("*.toml")), ids=lambda p: p.stem)
+def test_every_campaign_file_names_known_keys_and_expands(path):
+    campaign = Campaign.from_file(path)
+    campaign.check()
+    runs = campaign.runs("test")
+    assert runs and len({r.key for r in runs}) == len(runs)  # no run twice
+
+
 def test_campaign_files_and_options_are_refused_by_name(tmp_path):
     with pytest.raises(ParameterError, match="no_such_key"):
         Campaign(scenario="push", grid={"no_such_key": ["1"]}).check()

@@ -52,6 +52,26 @@ def test_thrust_lowers_gravity_and_shifts_the_pivot():
         LIP.g_eff(30.0, 30.0)
 
 
+def test_the_mpcs_rollout_is_the_lips_exact_step():
+    """The MPC's CasADi rollout (pivots, thrust and a disturbance per sample) is :meth:`ThrusterLip.step` sample by
+    sample: the roll torque's pivot shift has one sign in both (a flip in either fails here)."""
+    lip = ThrusterLip(mass=4.0, z_c=0.5, arm=0.2, fan_x=-0.03)
+    mpc = LipMpc(lip, MpcConfig())
+    N, dt = mpc.N, mpc.cfg.dt
+    rng = np.random.default_rng(3)
+    x0 = np.array([0.02, -0.03, 0.3, 0.2, 0.4, -0.5])  # x, y, xdot, ydot, disturbance acceleration (m/s^2)
+    pivots = rng.uniform(-0.1, 0.1, size=2 * N)
+    thrust = rng.uniform(0.0, 12.0, size=2 * N)
+    out = np.array(mpc._rollout(x0, pivots, thrust)).ravel()
+    s = x0[:4].copy()
+    for k in range(N):
+        f_l, f_r = thrust[k], thrust[N + k]
+        w2 = lip.omega(f_l, f_r) ** 2
+        foot = np.array([pivots[k], pivots[N + k]]) - x0[4:6] / w2  # a disturbance is a pivot moved by -d / omega^2
+        s = lip.step(s, foot, dt, f_l, f_r)
+        np.testing.assert_allclose([out[k], out[N + k], out[2 * N + k], out[3 * N + k]], s, atol=1e-12)
+
+
 @pytest.mark.parametrize("thrust", [(0.0, 0.0), (9.0, 3.0), (2.0, 14.0)])
 def test_extended_capture_point_brings_the_pendulum_to_rest(thrust):
     c, cdot = np.array([0.0, 0.0]), np.array([0.25, -0.35])

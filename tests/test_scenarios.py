@@ -40,8 +40,13 @@ def test_drop_walk_walks_without_falling(drop_walk):
     assert ((normal[:, 0] < 1) & (normal[:, 1] > 5)).any()  # single support on the right
 
 
-def test_trot_capture_moves_the_footholds_after_a_push():
+def test_trot_capture_is_the_thesis_rig_without_fans_by_default():
     result = scenarios.run("trot-capture", {"push_ns": 1.5, "push_time": 1.5}, duration=3.5)
+    assert result.metrics["recovered"] and np.all(result.log.thrust_cmd == 0.0) and np.all(result.log.thrust == 0.0)
+
+
+def test_trot_capture_moves_the_footholds_after_a_push():
+    result = scenarios.run("trot-capture", {"push_ns": 1.5, "push_time": 1.5, "thrust_cap_n": 53.0}, duration=3.5)
     m, log = result.metrics, result.log
     assert m["recovered"] and m["success"] and m["limit_violations"] == 0
     after = log.t > 1.5

@@ -93,6 +93,7 @@ class BaselineConfig:
     roll_ki: float = 50.0
     roll_kd: float = 30.0
     collective_n: float = 0.0
+    thrust_cap_n: float | None = None  # N: the most either fan is commanded (None: the fan's own maximum)
 
     def __post_init__(self):
         if not 0.1 < self.leg_length < 0.59:
@@ -103,6 +104,8 @@ class BaselineConfig:
                      "pitch_kp", "pitch_kd", "capture_deadband"):
             if not getattr(self, name) >= 0:
                 raise ParameterError(f"{name} must be >= 0, got {getattr(self, name)!r}")
+        if self.thrust_cap_n is not None and not (isinstance(self.thrust_cap_n, (int, float)) and 0.0 <= self.thrust_cap_n):
+            raise ParameterError(f"thrust_cap_n must be a thrust >= 0 N or None, got {self.thrust_cap_n!r}")
 
 
 class ThesisBaselineController:
@@ -123,7 +126,8 @@ class ThesisBaselineController:
         self.dt = dt
         p = robot.params
         self.saturation = JointSaturation.from_parameters(p)
-        self.max_thrust = p.thruster.max_thrust
+        cap = self.config.thrust_cap_n
+        self.max_thrust = p.thruster.max_thrust if cap is None else min(float(cap), p.thruster.max_thrust)
         self.imu_filter = ImuFilter(dt, self.config.imu_cutoff_hz, self.config.imu_ema_weight)
         self.gyro_filter = ImuFilter(dt, self.config.imu_cutoff_hz, self.config.imu_ema_weight)
         z_c = self.config.leg_length + COM_ABOVE_HIP

@@ -209,6 +209,7 @@ class WalkerConfig:
     hold_gimbals_on_failure: bool = True  # after a fan fails, stepping: the QP may not tilt the gimbals further
     yaw_rate_gain: float | None = None  # 1/s: stepping, ask the QP for the yaw rate -gain x yaw error (module doc); None: PD
     heading_follow: float = 0.0  # at each touchdown the heading moves this share of the way to the torso's yaw (module doc)
+    roll_term: float = 1.0  # the fans' roll torque in the LIP's capture point: 1 on, 0 off, -1 flipped (ablations)
     roll_gain: float = 0.3  # rad per m/s: with the fans lifting, the torso rolls against the lateral velocity (module doc)
     max_roll: float = 0.3  # rad, ... at most this far
     roll_release_time: float = 0.3  # s: after a fan failure the roll eases back to level over this (0: at once)
@@ -236,6 +237,8 @@ class WalkerConfig:
             raise ParameterError(f"speed_bias_fraction must be a number >= 0, got {self.speed_bias_fraction!r}")
         if not (isinstance(self.heading_follow, (int, float)) and 0 <= self.heading_follow <= 1):
             raise ParameterError(f"heading_follow must be a share in [0, 1], got {self.heading_follow!r}")
+        if self.roll_term not in (-1.0, 0.0, 1.0) or isinstance(self.roll_term, bool):
+            raise ParameterError(f"roll_term must be 1 (on), 0 (off) or -1 (flipped), got {self.roll_term!r}")
         if not is_nonnegative_number(self.roll_gain):
             raise ParameterError(f"roll_gain must be a number >= 0 rad per m/s, got {self.roll_gain!r}")
         if not (isinstance(self.max_roll, (int, float)) and 0 <= self.max_roll <= 0.5):
@@ -349,7 +352,8 @@ class Walker:
         fans = [state.thruster[n]["position"] - state.com for n in state.thruster]
         self.lip = ThrusterLip(mass=self.robot.mass, z_c=self.com_height, arm=float(np.mean([abs(f[1]) for f in fans])),
                                fan_x=float(np.mean([f[0] for f in fans])), fan_height=float(np.mean([f[2] for f in fans])),
-                               g=c.gravity, max_thrust=self.robot.params.thruster.max_thrust - 0.5 * c.relief_thrust)
+                               g=c.gravity, max_thrust=self.robot.params.thruster.max_thrust - 0.5 * c.relief_thrust,
+                               roll_term=float(c.roll_term))
         self.slope_push = SlopePush(self.lip, self.robot.params.thruster.gimbal_range, c.max_collective_fraction)
         self._set_step_width(0.5 * abs(float(feet[0][1] - feet[1][1])) if c.step_width is None else c.step_width)
         self.hip_reach = hip_reach(self.robot)

@@ -19,6 +19,10 @@ Definitions, all from MuJoCo's state and contact forces, never from the controll
   robot travelled less than 5 cm.
 * ``limit_violations``: commands outside torque, joint-range, thrust or gimbal limits, or not finite
   (each entry of each tick counts once); the controller must keep it at 0.
+* ``constraint_violations``: control ticks where the simulator's forces leave what the stack must keep: a stance
+  foot's contact force at the edge of the ground's friction cone, ``|f_t| >= 0.95 mu f_n`` in the ground's frame
+  (MuJoCo's elliptic cone cannot be left: a force asked beyond it is held at its edge and the foot slides), a foot
+  pulling (``f_n < 0``), or a fan's thrust outside ``[0, max]``. ``friction_edge_ticks`` counts the first kind alone.
 """
 
 from __future__ import annotations
@@ -31,6 +35,7 @@ from harpy_wbc.energy import thrust_energy
 from harpy_wbc.world.constants import GRAVITY
 
 CONTACT_FORCE_N = 2.0
+CONE_EDGE = 0.95  # a stance force at this share of the friction limit is on the cone's edge (sliding)
 FALL_HEIGHT_FRACTION = 0.4
 FALL_ANGLE = math.radians(60.0)
 
@@ -97,6 +102,23 @@ def foot_sliding(log, robot, terrain=None) -> float:
     return worst
 
 
+def constraint_violations(log, mu: float, max_thrust: float, terrain=None) -> tuple[int, int]:
+    """(ticks with any violation, ticks with a foot at its friction cone's edge); see the module doc."""
+    forces = np.asarray(log.foot_force, dtype=float)  # n x 2 x 3, world
+    if terrain is None or not hasattr(terrain, "normal_rotation"):
+        normals = np.broadcast_to(np.array([0.0, 0.0, 1.0]), forces.shape)
+    else:
+        normals = np.array([[terrain.normal_rotation(float(p[0]), float(p[1]))[:, 2] for p in tick] for tick in log.foot_pos])
+    f_n = np.sum(forces * normals, axis=2)
+    f_t = np.linalg.norm(forces - f_n[..., None] * normals, axis=2)
+    stance = f_n > CONTACT_FORCE_N
+    edge = np.any(stance & (f_t >= CONE_EDGE * mu * np.where(stance, f_n, 1.0)), axis=1)
+    pulls = np.any(f_n < -1e-6, axis=1)
+    thrust = np.asarray(log.thrust, dtype=float)
+    fans = np.any((thrust < -1e-6) | (thrust > max_thrust + 1e-6) | ~np.isfinite(thrust), axis=1)
+    return int(np.sum(edge | pulls | fans)), int(np.sum(edge))
+
+
 def lateral_drift(log, direction, start: int = 0) -> float:
     """The base's largest horizontal displacement across ``direction`` (m) from its position at tick ``start`` on."""
     direction = np.asarray(direction, dtype=float)[:2]
@@ -130,6 +152,10 @@ def compute_metrics(log, setup, params: dict, scenario: str, seed: int, wall_tim
     tangential = np.linalg.norm(forces[:, :, :2], axis=2)
     stance = normal > CONTACT_FORCE_N
     friction_ratio = float(np.max(tangential[stance] / normal[stance])) if stance.any() else 0.0
+    plant_mu = getattr(setup.plant.config, "mu", None)
+    terrain = getattr(setup.plant.config, "terrain", None)
+    violated, at_edge = constraint_violations(log, robot.params.contact.friction if plant_mu is None else plant_mu,
+                                              robot.params.thruster.max_thrust, terrain)
     e_thrust = thrust_energy(t, log.thrust, robot.params)
     e_joint = float(np.sum(np.abs(log.joint_torque * log.joint_vel)) * setup.plant.config.control_dt)
     weight = robot.mass * GRAVITY
@@ -157,6 +183,8 @@ def compute_metrics(log, setup, params: dict, scenario: str, seed: int, wall_tim
         "max_foot_slip_m": round(foot_slip(log), 4),
         "max_foot_sliding_m": round(foot_sliding(log, robot, getattr(setup.plant.config, "terrain", None)), 4),
         "limit_violations": int(violations),
+        "constraint_violations": violated,
+        "friction_edge_ticks": at_edge,
         "qp_failures": qp_failures,
         "mpc_failures": mpc_failures,
         "controller_tick_us": _percentiles(log.tick_us),

@@ -205,7 +205,7 @@ class LipMpc:
             w = ca.sqrt(g_eff / lip.z_c)
             # a disturbance acceleration d acts like a pivot shifted by -d / omega^2
             px = piv[k] + (f_l + f_r) * lip.fan_x / (lip.mass * g_eff) - x0[4] / (w * w)
-            py = piv[N + k] + (f_l - f_r) * lip.arm / (lip.mass * g_eff) - x0[5] / (w * w)
+            py = piv[N + k] + lip.roll_term * (f_l - f_r) * lip.arm / (lip.mass * g_eff) - x0[5] / (w * w)
             ch, sh = ca.cosh(w * dt), ca.sinh(w * dt)
             ex, ey = x[0] - px, x[1] - py
             x = ca.vertcat(px + ch * ex + sh / w * x[2], py + ch * ey + sh / w * x[3], w * sh * ex + ch * x[2], w * sh * ey + ch * x[3])

@@ -49,11 +49,14 @@ class ThrusterLip:
     fan_height: float = 0.0  # height h of the fans above the CoM (m): the moment arm of their horizontal force
     g: float = GRAVITY
     max_thrust: float = 53.0
+    roll_term: float = 1.0  # the fans' roll torque in the pivot shift: 1 the model, 0 left out, -1 flipped (ablations)
 
     def __post_init__(self):
         for name in ("mass", "z_c", "arm", "g"):
             if not getattr(self, name) > 0:
                 raise ParameterError(f"LIP {name} must be > 0, got {getattr(self, name)!r}")
+        if self.roll_term not in (-1.0, 0.0, 1.0):
+            raise ParameterError(f"LIP roll_term must be 1 (the model), 0 (left out) or -1 (flipped), got {self.roll_term!r}")
 
     @classmethod
     def for_robot(cls, robot, z_c: float | None = None) -> "ThrusterLip":
@@ -84,7 +87,7 @@ class ThrusterLip:
     def pivot_shift(self, f_left: float = 0.0, f_right: float = 0.0, f_x: float = 0.0) -> np.ndarray:
         """``p' - p`` (m): how far thrust moves the pendulum's effective pivot."""
         g_eff = self.g_eff(f_left, f_right)
-        tau_r = (f_left - f_right) * self.arm
+        tau_r = self.roll_term * (f_left - f_right) * self.arm
         shift_x = (f_left + f_right) * self.fan_x / (self.mass * g_eff)
         return np.array([shift_x - f_x * (self.z_c + self.fan_height) / (self.mass * g_eff), tau_r / (self.mass * g_eff)])
 

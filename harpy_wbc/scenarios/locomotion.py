@@ -36,6 +36,12 @@ from harpy_wbc.world.constants import GRAVITY
 ESTIMATOR_KEY = Key("estimator", False, "on: the controller reads the base's pose and twist from a Kalman filter on the "
                     "IMU (the thesis's noise and 15 deg spikes, an accelerometer), the encoders and the planned "
                     "contacts, not from the simulator (docs/estimator.md)")
+GOVERNOR_KEY = Key("governor", True, "on: the ERG governs the CoM reference the QP gets before the walk; off: the "
+                   "reference goes to the QP as planned (an ablation)")
+ROLL_TERM_KEY = Key("roll_term", True, "on: the walker's LIP, its MPC and capture point carry the fans' roll torque; "
+                    "off: the pendulum's pivot ignores it (an ablation)")
+# every full-stack scenario's keys beside its own: the controller's view, the robot as it is, the ablations
+STACK_KEYS = (ESTIMATOR_KEY, NAN_KEY, *PLANT_KEYS, FRICTION_COMP_KEY, GOVERNOR_KEY, ROLL_TERM_KEY)
 
 
 def walking_setup(params: dict, seed: int, *, terrain: Terrain | None = None, walker: dict | None = None,
@@ -72,8 +78,10 @@ def walking_setup(params: dict, seed: int, *, terrain: Terrain | None = None, wa
         plant.thrusters.fail(*fail)
     weight = robot.mass * GRAVITY
     gait = {} if thrusters else presets.LEGS_ONLY_GAIT
+    ablation = {"roll_term": 1.0 if params.get("roll_term", True) else 0.0}
     walker_config = WalkerConfig(start_time=presets.START_TIME, gravity=planner_gravity, relief_thrust=relief_thrust,
-                                 max_collective_fraction=thrust_share if thrusters else 0.0, **{**gait, **(walker or {})})
+                                 max_collective_fraction=thrust_share if thrusters else 0.0,
+                                 **{**ablation, **gait, **(walker or {})})
     walk = make_walker(robot, walker_config, terrain=plant.config.terrain)
     cap = min(1.0, (relief_thrust + thrust_share * robot.mass * planner_gravity) / weight + 0.1)
     config = WbcConfig(dt=plant.config.control_dt, max_thrust_fraction=cap if thrusters else 0.0, use_thrusters=thrusters,
@@ -81,7 +89,7 @@ def walking_setup(params: dict, seed: int, *, terrain: Terrain | None = None, wa
                        min_collective_thrust=relief_thrust)
     config.weights["thrust_net_horizontal"] = net_horizontal_weight
     config.weights["thrust_effort"] = 1.0  # the fans cost about 0.5 kW at 10 N: ask the legs first
-    governor = StandPhaseGovernor(ComGovernor.for_robot(robot, config), walk)
+    governor = StandPhaseGovernor(ComGovernor.for_robot(robot, config), walk) if params.get("governor", True) else None
     estimator = None
     if estimate:
         t = plant.config.terrain
@@ -167,10 +175,7 @@ WALK = Scenario(
             "walker sees an impulse, then the fans too (metric fans_woken_s)"),
         Key("fans_sleep_after_s", 0.0, "with fans_on_demand: once woken, the fans wind down and sleep again after this "
             "long calm (s; 0: they stay awake; metrics fans_awake_s, fan_wakes)", 0.0, 10.0),
-        ESTIMATOR_KEY,
-        NAN_KEY,
-        *PLANT_KEYS,
-        FRICTION_COMP_KEY,
+        *STACK_KEYS,
     ),
     build=build_walk,
     duration=20.0,
@@ -272,10 +277,7 @@ PUSH = Scenario(
             "long calm (s; 0: they stay awake; metrics fans_awake_s, fan_wakes)", 0.0, 10.0),
         Key("swing_time", 0.0, "duration of a swing (s; 0: the gait's own, 0.21 s in place)", 0.0, 0.6),
         Key("yaw_rate_gain", 0.0, "stepping, steer the yaw by this rate gain (1/s; 0: the orientation PD)", 0.0, 20.0),
-        ESTIMATOR_KEY,
-        NAN_KEY,
-        *PLANT_KEYS,
-        FRICTION_COMP_KEY,
+        *STACK_KEYS,
     ),
     build=build_push,
     duration=7.0,
@@ -315,10 +317,7 @@ LUNAR = Scenario(
     keys=(
         Key("gravity_fraction", 0.17, "gravity left for the legs to carry (0.17: the LLRV cancelled 83 %)", 0.1, 1.0),
         Key("speed", 0.2, "commanded walking speed (m/s)", 0.0, 1.0),
-        ESTIMATOR_KEY,
-        NAN_KEY,
-        *PLANT_KEYS,
-        FRICTION_COMP_KEY,
+        *STACK_KEYS,
     ),
     build=build_lunar,
     duration=10.0,
@@ -368,10 +367,7 @@ THRUSTER_FAILURE = Scenario(
             choices=("stand", "legs")),
         Key("other_fan_ramp_s", 0.3, "the other fan winds down over this (s) while walking on (0 keeps it); standing, "
             "its gimbal is used again", 0.0, 10.0),
-        ESTIMATOR_KEY,
-        NAN_KEY,
-        *PLANT_KEYS,
-        FRICTION_COMP_KEY,
+        *STACK_KEYS,
     ),
     build=build_failure,
     duration=10.0,
@@ -421,10 +417,7 @@ SLOPE = Scenario(
             "(0: the gimbals free)", 0.0, 1000.0),
         Key("push_margin_deg", 8.0, "the feet's force is kept this far inside the friction pyramid's angle; the fans "
             "push uphill for the rest (see fan_push_deg in the metrics)", 0.0, 20.0),
-        ESTIMATOR_KEY,
-        NAN_KEY,
-        *PLANT_KEYS,
-        FRICTION_COMP_KEY,
+        *STACK_KEYS,
     ),
     build=build_slope,
     duration=14.0,
@@ -484,10 +477,7 @@ JUMP = Scenario(
         Key("obstacle_depth_m", 0.2, "the box's depth along the walk (m)", 0.05, 1.0),
         Key("flight_time", 2.4, "time from lift-off to landing (s)", 0.6, 4.0),
         Key("speed", 0.3, "walking speed before and after (m/s)", 0.1, 1.0),
-        ESTIMATOR_KEY,
-        NAN_KEY,
-        *PLANT_KEYS,
-        FRICTION_COMP_KEY,
+        *STACK_KEYS,
     ),
     build=build_jump,
     duration=10.0,

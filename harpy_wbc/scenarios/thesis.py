@@ -47,6 +47,7 @@ def _setup(params: dict, seed: int, gait: GaitSchedule, base_height: float,
     plant = HarpyPlant(PlantConfig(gantry=params["gantry"], imu_noise=noise, seed=seed, nan_at_s=nan_time(params)), robot)
     config = BaselineConfig(gait=gait, leg_length=params["leg_length"], collective_n=params["collective_n"],
                             roll_kp=params["roll_kp"], roll_kd=params["roll_kd"],
+                            thrust_cap_n=params.get("thrust_cap_n"),
                             capture_source=params["capture_source"], capture_gain=params["capture_gain"])
     controller = ThesisBaselineController(robot, config, plant.config.control_dt)
     q0 = robot.q_neutral.copy()
@@ -122,6 +123,8 @@ DROP_WALK = Scenario(
     keys=_COMMON + (
         _capture_key("imu"),
         Key("drop_height", 0.5, "initial base height above the ground (m)", 0.45, 1.0),
+        Key("thrust_cap_n", 53.0, "the most either fan is commanded (N): the least that walks answers the thesis's "
+            "question (docs/thesis.md)", 0.0, 53.0),
         Key("walk_start", 0.1, "time walking starts (s)", 0.0, 5.0),
         Key("step_length", 0.08, "forward foot travel per step (m)", 0.0, 0.16),
         Key("period", 0.6, "gait cycle, both legs stepping once (s)", 0.3, 2.0),
@@ -141,6 +144,8 @@ TROT_CAPTURE = Scenario(
         *push_keys(0.5, 2.0, 90.0),
         Key("period", 0.5, "gait cycle (s)", 0.3, 2.0),
         Key("duty_factor", 0.5, "fraction of the cycle each foot stands", 0.3, 0.9),
+        Key("thrust_cap_n", 0.0, "the most either fan is commanded (N; 0: none, as on the thesis's rig, which had no "
+            "fans on board; 53: the roll PID's fans)", 0.0, 53.0),
     ),
     build=build_trot_capture,
     duration=5.0,
