@@ -352,12 +352,12 @@ def test_after_a_fan_failure_the_torsos_roll_eases_back_to_level():
 
 
 def test_standing_on_one_fan_its_lift_is_capped_so_the_springs_keep_up():
-    """Standing on one fan, the survivor lifts at most :data:`~harpy_wbc.locomotion.walker.HALT_MAX_LIFT_FRACTION`
+    """Standing on one fan, the survivor lifts at most :data:`~harpy_wbc.locomotion.two_foot_stand.HALT_MAX_LIFT_FRACTION`
     (0.25) of the weight: its roll torque then asks the feet's centre of pressure no further than the ankle springs
     move the load. With instant gimbals this failure (left fan at 2.5625 s, stepping in place)
     tipped over with a cap of 0.3; on the servo-driven gimbals none of the sweep's 28 at 0 m/s falls with either cap,
     so the cap is tested on MuJoCo's thrust while the robot stands."""
-    import harpy_wbc.locomotion.walker as walker_module
+    import harpy_wbc.locomotion.two_foot_stand as stand_module
 
     params = {"fail": "left", "fail_time": 2.5625, "speed": 0.0}
     r = scenarios.run("thruster-failure", params, duration=6.0)
@@ -366,7 +366,7 @@ def test_standing_on_one_fan_its_lift_is_capped_so_the_springs_keep_up():
     assert not m["fell"] and m["stood_after_s"] is not None, m
     standing = log.t > params["fail_time"] + m["stood_after_s"] + 0.5  # (the survivor's lag: 0.1 s)
     weight = r.setup.plant.robot.mass * 9.81
-    assert np.max(log.thrust[standing, 1]) <= walker_module.HALT_MAX_LIFT_FRACTION * weight + 0.05, np.max(log.thrust[standing, 1])
+    assert np.max(log.thrust[standing, 1]) <= stand_module.HALT_MAX_LIFT_FRACTION * weight + 0.05, np.max(log.thrust[standing, 1])
     assert np.max(log.thrust[standing, 1]) > 1.0  # (it lifts)
 
 
@@ -562,7 +562,7 @@ def test_the_hips_reach_is_the_foots_offset_on_the_adduction_stop():
     """The stand keeps the CoM this far inside each foot. Pinocchio on the URDF (``hip_reach``) against the
     closed-form leg (``leg_fk``, the parameter file's lengths and adduction stop), the neutral pose otherwise."""
     from harpy_wbc.kinematics.leg import leg_fk
-    from harpy_wbc.locomotion.walker import hip_reach
+    from harpy_wbc.locomotion.two_foot_stand import hip_reach
     from harpy_wbc.model.robot import load_harpy
 
     robot = load_harpy()
@@ -580,7 +580,7 @@ def test_stepping_toward_a_stand_the_foot_lands_out_past_the_lateral_capture_poi
     put each next foot inside it. The step toward a stand now lands past it, and the stand keeps the CoM the hips'
     reach inside each foot (MuJoCo's state: no fall, it stands, the hips stay off their adduction stops and the CoM
     stays more than ``hip_reach`` inside both feet)."""
-    from harpy_wbc.locomotion.walker import hip_reach
+    from harpy_wbc.locomotion.two_foot_stand import hip_reach
 
     r = scenarios.run("thruster-failure", {"fail": "left", "fail_time": fail_time}, duration=fail_time + 4.5)
     m, log = r.metrics, r.log
@@ -599,7 +599,7 @@ def test_stepping_toward_a_stand_the_foot_lands_out_past_the_lateral_capture_poi
 def test_when_the_capture_point_runs_out_the_step_toward_a_stand_reaches_wide(fan, fail_time):
     """Two failures stepping in place (0 m/s) that never stand with the step toward a stand moved out at most 0.4 m
     from its stance foot (with the torso's roll): the lateral capture point runs toward the failed fan's
-    side past the foot. Moved out up to :data:`~harpy_wbc.locomotion.walker.HALT_STEP_REACH` (0.5 m), it lands past
+    side past the foot. Moved out up to :data:`~harpy_wbc.locomotion.two_foot_stand.HALT_STEP_REACH` (0.5 m), it lands past
     it (MuJoCo's state: no fall, it stands, and in a double support after the failure the feet were more than
     0.42 m apart sideways)."""
     speed = 0.0

@@ -61,7 +61,7 @@ Each tick :class:`Walker` turns the measured state into :class:`~harpy_wbc.wbc.p
   phases and 4 N s in 6 of 8, against 4 and 4; walking, the torso rolls at most 2.3-2.8 deg. At a fan failure the
   roll found then eases back to level over ``roll_release_time`` (0.3 s) instead of at once: a failure at 0 or 0.5 m/s
   stands in 167 of 168 cases, against 166 (``benchmarks/thruster_failure_sweep.py``; 168 with
-  :data:`HALT_MAX_LIFT_FRACTION` at 0.25).
+  :data:`~harpy_wbc.locomotion.two_foot_stand.HALT_MAX_LIFT_FRACTION` at 0.25).
 * **Fans on demand** (``fans_on_demand``). The fans idle, nothing planned and the QP's collective capped at 0, until
   the disturbance observer sees an impulse (a one-tick residual above ``observer_impulse``: a push); from then on they
   act as usual. On the legs-only gait in place (``push --set fans_on_demand=on``) the fans recover as many pushes as
@@ -95,19 +95,6 @@ Each tick :class:`Walker` turns the measured state into :class:`~harpy_wbc.wbc.p
   (``friction_lookahead`` ahead of the CoM): :math:`\phi = \max(0, \theta - \mathrm{atan}\,\mu + \text{margin})`,
   approached at ``push_rate``; on flat ground a push would itself slide the feet (the cone's backward side).
 
-* **Standing on two feet** (``halt``, the thruster-failure reaction): two point feet side by side are a pendulum
-  sagittally, held by the fans' gimbals; the capture point is servoed onto the feet's line through the gimbals'
-  horizontal force, and laterally through the centre of pressure (:meth:`Walker._halt_refs`). The centre of
-  pressure is where the feet's loads put it, and a foot's load along its tarsus is its passive ankle spring's
-  :math:`F_0 + k s` (15 N + 3000 N/m): above the preload a load moves only as fast as the legs compress one spring
-  and relax the other. The QP, which sees one tick, does not do that by itself (measured: 220 ms to move 25 N onto
-  a foot just landed, while the CoM ran on toward it), so the stand asks for the loads
-  (:attr:`~harpy_wbc.wbc.problem.References.spring_load`) that put the centre of pressure where it is planned.
-  Stepping toward a stand (:meth:`Walker._stand_step`), each foot lands past where the lateral capture point will be
-  at its touchdown (the MPC's walk in place lands inside it, so that the sway swings back), and the stand keeps the
-  CoM at least :func:`hip_reach` inside each foot (nearer, the hip is on its adduction stop). Standing, the QP's
-  weight on the feet's forces is :data:`HALT_FORCE_REGULARIZATION`.
-
 Frames: world (z up); the heading frame is the world rotated by ``heading`` about z.
 """
 
@@ -122,8 +109,10 @@ import numpy as np
 from harpy_wbc.errors import ParameterError, is_nonnegative_number
 from harpy_wbc.gait.swing import SwingTrajectory
 from harpy_wbc.locomotion.fan_policy import FansOnDemand
+from harpy_wbc.locomotion.heading import Heading, level_rotation
 from harpy_wbc.locomotion.observer import DisturbanceObserver, SpeedIntegral
-from harpy_wbc.locomotion.slope_push import PUSH_COLLECTIVE_MARGIN, SlopePush, push_angle
+from harpy_wbc.locomotion.slope_push import SlopePush, push_angle
+from harpy_wbc.locomotion.two_foot_stand import TwoFootStand, hip_reach
 from harpy_wbc.model.robot import HarpyModel
 from harpy_wbc.mpc.lip_mpc import LipMpc, MpcConfig, MpcPlan
 from harpy_wbc.reduced.lip import ThrusterLip
@@ -135,44 +124,7 @@ if TYPE_CHECKING:
     from harpy_wbc.world.terrain import Terrain
 
 _OTHER = {"left": "right", "right": "left"}
-HALT_CAPTURE_GAIN = 3.0  # 1/s: standing on a line of feet, the sagittal capture point's decay rate
-HALT_LIFT_FRACTION = 0.15  # standing on a line of feet, the fans lift at least this share of the weight ...
-# ... and at most this (the gimbals' reach is tan(gamma) of it). One fan lifting rolls the body toward the other foot,
-# and the feet's loads follow through their ankle springs slowly: at 0.3 (11.8 N) a stand at 0 m/s drifted toward
-# the failed fan's foot at 0.2-0.27 m/s and tipped over it 2 s after it began; 0.25 stands 168 of 168 failures at 0
-# and 0.5 m/s (167 with 0.3), and as many as 0.3 at 0.3, 0.7 and 1.0 m/s (294 of 294, 28 of 28, 7 of 28)
-HALT_MAX_LIFT_FRACTION = 0.25
-HALT_COP_MARGIN = 0.02  # m: standing, the centre of pressure is planned this far inside the feet
-HALT_ENTRY_MARGIN = 0.01  # m: a stand begins only with the lateral capture point this far inside the hips' reach
-HALT_STEP_MARGIN = 0.03  # m: stepping toward a stand, the swing foot lands this much further out than that asks
-# m: ... but moved out no further than this from the stance foot, sideways. On its abduction stop (0.5 rad) a foot is
-# 0.39 m from the torso's middle, and the torso moves toward it in the swing: a 0.47 m step was landed (0.4 m left the
-# capture point past the foot in 2 of 56 failure cases at 0 and 0.5 m/s, docs/scenarios/thruster-failure.md)
-HALT_STEP_REACH = 0.5
-HALT_MAX_STAGGER = 0.08  # m: a stand begins only with the feet this close to side by side (along the heading)
-HALT_FORCE_REGULARIZATION = 1e-1  # standing, the QP's weight on the feet's forces (1e-4 walking), N^-2: see _halt_refs
 SPEED_BIAS_FLOOR = 0.05  # m/s: the speed integral's bound at a zero command (WalkerConfig.speed_bias_fraction)
-
-
-def level_rotation(yaw: float) -> np.ndarray:
-    """The level orientation with this yaw (rad) about the world's z axis (3 x 3)."""
-    c, s = math.cos(yaw), math.sin(yaw)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-
-
-def hip_reach(robot: HarpyModel) -> float:
-    """How close (m) to the torso's middle, sideways, a foot can come: its lateral offset from the base with the hip
-    frontal joint on its adduction stop (the neutral pose otherwise, torso level). Standing on two feet, the CoM can
-    come no nearer a foot than this: the hip is on its stop there, and the QP loses the leg (measured: the foot then
-    squeezes the other one, 7 N sideways each, and slides)."""
-    import pinocchio as pin
-
-    q = robot.q_neutral.copy()
-    i = robot.q_index["left_hip_frontal"]
-    q[i] = robot.model.lowerPositionLimit[i]
-    data = robot.model.createData()
-    pin.framesForwardKinematics(robot.model, data, q)
-    return float(data.oMf[robot.frame_ids["left_foot"]].translation[1] - q[1])
 
 
 @dataclass
@@ -204,7 +156,7 @@ class WalkerConfig:
     relief_thrust: float = 0.0  # N, a collective the fans carry on top of the plan (the lunar scenario's)
     first_stance: str = "left"
     on_fan_failure: dict | None = None  # WalkerConfig fields to switch to when a fan fails (a legs-first gait)
-    halt: bool = False  # stand at the first touchdown whose feet can hold the robot (see Walker._can_stand)
+    halt: bool = False  # stand at the first touchdown whose feet can hold the robot (see TwoFootStand.can_stand)
     fan_ramp_down: float = 0.0  # s: after a fan fails, the other one's thrust is ramped to 0 over this (0: kept)
     hold_gimbals_on_failure: bool = True  # after a fan fails, stepping: the QP may not tilt the gimbals further
     yaw_rate_gain: float | None = None  # 1/s: stepping, ask the QP for the yaw rate -gain x yaw error (module doc); None: PD
@@ -288,7 +240,7 @@ class Walker:
         self.ground = self.terrain.height
         self.posture = robot.q_neutral.copy() if posture is None else posture
         self.foot_radius = robot.params.geometry.foot_radius
-        self._set_heading(c.heading)
+        self.heading = Heading(c.heading)
         self.mpc_config = MpcConfig(form="nonlinear", step_time=c.swing_time + c.double_support_time, control_dt=c.mpc_period,
                                     w_thrust=c.w_thrust, max_collective_fraction=c.max_collective_fraction,
                                     w_lane=c.w_lane, **(c.mpc or {}))
@@ -357,11 +309,12 @@ class Walker:
         self.slope_push = SlopePush(self.lip, self.robot.params.thruster.gimbal_range, c.max_collective_fraction)
         self._set_step_width(0.5 * abs(float(feet[0][1] - feet[1][1])) if c.step_width is None else c.step_width)
         self.hip_reach = hip_reach(self.robot)
+        self.stand = TwoFootStand(self.lip, self.hip_reach, self.robot.params.thruster.gimbal_range, self.heading)
         self.mpc = LipMpc(self.lip, self.mpc_config)
         if c.fans_on_demand:  # asleep: the MPC plans no thrust until an impulse wakes the fans (_observe)
             self.mpc.fan_max[:] = 0.0
         self._stand_com = state.com.copy()
-        self.lane = float(self._to_heading(state.com[:2])[1])
+        self.lane = float(self.heading.to_frame(state.com[:2])[1])
         toward = state.foot[f"{c.first_stance}_foot"]["position"][:2] - state.com[:2]
         self._shift = c.weight_shift * toward / max(float(np.linalg.norm(toward)), 1e-9)
 
@@ -376,12 +329,6 @@ class Walker:
         p = state.foot[f"{side}_foot"]["position"]
         return float(p[2]) - self.foot_radius - self.ground(float(p[0]), float(p[1]))
 
-    def _to_heading(self, xy) -> np.ndarray:
-        return self.R_heading.T @ np.asarray(xy, float)
-
-    def _to_world(self, xy) -> np.ndarray:
-        return self.R_heading @ np.asarray(xy, float)
-
     # ---------------------------------------------------------------------------------------------
     def _replan(self, t: float, state: RobotState, thrust_now) -> MpcPlan:
         c = self.cfg
@@ -390,8 +337,8 @@ class Walker:
             t_remaining = max(self.swing.t_end - t, 0.02)
         else:
             t_remaining = max(self.touchdown_time + c.double_support_time + c.swing_time - t, 0.02)
-        s = np.concatenate([self._to_heading(state.com[:2]), self._to_heading(state.com_velocity[:2])])
-        plan = self.mpc.solve(s, self._to_heading(stance_foot) - self.pivot_lag, self.stance, t_remaining,
+        s = np.concatenate([self.heading.to_frame(state.com[:2]), self.heading.to_frame(state.com_velocity[:2])])
+        plan = self.mpc.solve(s, self.heading.to_frame(stance_foot) - self.pivot_lag, self.stance, t_remaining,
                               velocity_ref=(self.speed_command + self.speed_bias, 0.0), thrust_now=thrust_now, lane=self.lane,
                               disturbance=self.disturbance, reach_shift=float(self.pivot_lag[0]),
                               lean_window=self.lean_window(state))
@@ -400,9 +347,9 @@ class Walker:
 
     def ground_rise(self, state: RobotState) -> float:
         """The ground's slope along the heading ``friction_lookahead`` ahead of the CoM (rad, + uphill)."""
-        ahead = state.com[:2] + self.cfg.friction_lookahead * self.R_heading[:, 0]
+        ahead = state.com[:2] + self.cfg.friction_lookahead * self.heading.forward
         normal = self.terrain.normal_rotation(float(ahead[0]), float(ahead[1]))[:, 2]
-        return math.atan2(-float(normal[:2] @ self.R_heading[:, 0]), float(normal[2]))
+        return math.atan2(-float(normal[:2] @ self.heading.forward), float(normal[2]))
 
     def lean_window(self, state: RobotState) -> tuple[float, float] | None:
         """Bounds (m) of the CoM's lead over its pivot that keep the foot's force in the friction cone (module doc);
@@ -452,112 +399,6 @@ class Walker:
         self._failure_time = self._last_t
         self._failure_roll = self.roll
 
-    def _stand_frame(self, state: RobotState) -> tuple:
-        """The feet's, the CoM's and its velocity's horizontal coordinates in the heading frame (m, m/s)."""
-        left, right = (self._to_heading(state.foot[f"{s}_foot"]["position"][:2]) for s in ("left", "right"))
-        return left, right, self._to_heading(state.com[:2]), self._to_heading(state.com_velocity[:2])
-
-    def _stand_plan(self, state: RobotState, failed, cop_y: float | None = None) -> dict:
-        """The sagittal half of :meth:`_halt_refs`: the feet's line, the fans' lift and horizontal force (heading
-        frame, SI units). The pivot is the line's point at ``cop_y``, the centre of pressure's lateral position
-        (the CoM's when None): on staggered feet, moving the centre of pressure sideways moves it along x too."""
-        left, right, com, velocity = self._stand_frame(state)
-        dy = right[1] - left[1]
-        y = com[1] if cop_y is None else cop_y
-        x_line = left[0] + (y - left[1]) * (right[0] - left[0]) / dy if abs(dy) > 1e-6 else 0.5 * (left[0] + right[0])
-        alive = [j for j in range(2) if not failed[j]]
-        lip, tan_gimbal = self.lip, math.tan(self.robot.params.thruster.gimbal_range)
-        weight = lip.mass * lip.g
-        fans = np.zeros(2)  # N, the lift of each fan
-
-        def sagittal(fans):  # the fans' horizontal force that servoes xi onto the feet's line, and omega then
-            w = lip.omega(*fans)
-            g_eff = w * w * lip.z_c
-            xi = com[0] + velocity[0] / w
-            pivot = xi + HALT_CAPTURE_GAIN / w * (xi - x_line)
-            f_x = (x_line + lip.pivot_shift(*fans)[0] - pivot) * lip.mass * g_eff / (lip.z_c + lip.fan_height)
-            return f_x, w
-
-        f_x, w, reachable = 0.0, lip.omega(), False
-        if alive:
-            fans[alive] = HALT_LIFT_FRACTION * weight / len(alive)
-            f_x, _ = sagittal(fans)
-            lift = min(max(PUSH_COLLECTIVE_MARGIN * abs(f_x) / tan_gimbal, HALT_LIFT_FRACTION * weight), HALT_MAX_LIFT_FRACTION * weight)
-            fans[alive] = lift / len(alive)
-            f_x, w = sagittal(fans)
-            reachable = abs(f_x) <= lift * tan_gimbal
-            f_x = min(max(f_x, -lift * tan_gimbal), lift * tan_gimbal)
-        return {"left": left, "right": right, "com": com, "velocity": velocity, "x_line": x_line, "alive": alive,
-                "fans": fans, "f_x": f_x, "omega": w, "reachable": reachable}
-
-    def _can_stand(self, state: RobotState, failed=(False, False)) -> bool:
-        """Whether the feet, both down now, can hold the robot standing (:meth:`_halt_refs`): side by side across the
-        heading, the gimbals able to hold the sagittal plane, and the lateral capture point, moved by the roll torque
-        of the lift that takes, at least :data:`HALT_ENTRY_MARGIN` inside the feet (else the next step is still
-        needed)."""
-        plan = self._stand_plan(state, failed)
-        left, right = plan["left"], plan["right"]
-        if not plan["reachable"] or abs(left[0] - right[0]) >= HALT_MAX_STAGGER:
-            return False
-        lip, fans = self.lip, plan["fans"]
-        xi_y = plan["com"][1] + plan["velocity"][1] / plan["omega"]
-        inside = self.hip_reach + HALT_ENTRY_MARGIN
-        low, high = min(left[1], right[1]) + inside, max(left[1], right[1]) - inside
-        return low < xi_y - lip.pivot_shift(*fans)[1] < high
-
-    def _halt_refs(self, t: float, state: RobotState, z_ref: float, failed=(False, False)) -> References:
-        """Stand on both feet: the CoM laterally to the middle of the feet, the torso level.
-
-        Two point feet side by side hold the robot laterally (their centre of pressure moves between them) but not
-        sagittally: there it is a pendulum over the feet's line, held by the fans' gimbals, whose horizontal force
-        ``F_x`` (at the fans' height) moves its pivot (:class:`~harpy_wbc.reduced.lip.ThrusterLip`):
-        ``p'_x = x_s + T e / (m g_eff) - F_x (z_c + h) / (m g_eff)``, ``x_s`` the feet's line under the CoM. The
-        capture point is servoed onto the line, ``p'_x = xi + (k / omega)(xi - x_s)``, so ``xi`` decays at ``k``
-        (:data:`HALT_CAPTURE_GAIN`); ``F_x`` goes to the QP as the fans' plan, with the lift the gimbals need
-        (``|F_x| <= tan(gamma) T``), at least :data:`HALT_LIFT_FRACTION` of the weight so the lagging fans can act now.
-        Laterally the same law moves the centre of pressure between the feet.
-        """
-        since = t - self.touchdown_time
-        contact = {self.stance: min(1.0, since / self.cfg.ramp_time), _OTHER[self.stance]: 1.0}
-        lip = self.lip
-        weight = lip.mass * lip.g
-        left, right, com, velocity = self._stand_frame(state)
-        # laterally a pendulum over the centre of pressure p_y, which the feet can put anywhere between them, and the
-        # roll torque of the fans as they are now: the CoM comes to rest over the middle moved by that torque
-        made = np.minimum(np.asarray(getattr(state, "thrust", np.zeros(2)), float), 0.45 * weight)
-        w_y = lip.omega(*made)
-        shift_y = lip.pivot_shift(*made)[1]
-        xi_y = com[1] + velocity[1] / w_y
-        middle = 0.5 * (left[1] + right[1])
-        room = max(0.5 * abs(left[1] - right[1]) - self.hip_reach, 0.0)  # the CoM's reach either side of the middle
-        target_y = middle + min(max(shift_y, -room), room)
-        low, high = min(left[1], right[1]) + HALT_COP_MARGIN, max(left[1], right[1]) - HALT_COP_MARGIN
-        cop_y = min(max(xi_y + HALT_CAPTURE_GAIN / w_y * (xi_y - target_y) - shift_y, low), high)
-        accel_y = w_y * w_y * (com[1] - cop_y - shift_y)
-        # sagittally about the feet's line where that centre of pressure is
-        plan = self._stand_plan(state, failed, cop_y)
-        x_line, alive, fans, f_x, w = plan["x_line"], plan["alive"], plan["fans"], plan["f_x"], plan["omega"]
-        accel_x = w * w * (com[0] - (x_line + lip.pivot_shift(fans[0], fans[1], f_x)[0]))
-        self.log = {"phase": 5.0}
-        thrust = np.zeros((2, 2))
-        for j in alive:
-            thrust[j] = [f_x / len(alive), fans[j]]
-        accel = self._to_world([accel_x, accel_y])
-        target, ref_velocity = state.com[:2], state.com_velocity[:2]
-        refs = References(com=np.array([target[0], target[1], z_ref]),
-                          com_velocity=np.array([ref_velocity[0], ref_velocity[1], 0.0]),
-                          com_acceleration=np.array([accel[0], accel[1], 0.0]), base_rotation=self.base_rotation,
-                          posture=self.posture, contact=contact, thrust_ref=thrust, thrust_effort=0.05)
-        # the feet's loads that put the centre of pressure at cop_y: the ankle springs must be compressed to them
-        load = max(weight - float(np.sum(made)), 0.0)
-        share = min(max((cop_y - left[1]) / (right[1] - left[1]), 0.0), 1.0) if abs(right[1] - left[1]) > 1e-6 else 0.5
-        refs.spring_load = {"left": (1.0 - share) * load, "right": share * load}
-        # each foot's load is pinned for the tick to its spring's, so a CoM acceleration the loads cannot give is asked
-        # of the feet's squeeze: their tarsi lean, and a lateral force pair moves load between them. Held for seconds
-        # at the friction pyramid's edge, it slid the feet 6-7 cm; a heavier weight on the forces keeps it small
-        refs.force_regularization = HALT_FORCE_REGULARIZATION
-        return refs
-
     def _fan_ramp(self, t: float) -> float | None:
         """After a fan failure with ``fan_ramp_down``: the fraction (1 -> 0) of thrust the other fan keeps."""
         c = self.cfg
@@ -569,10 +410,10 @@ class Walker:
     def _observe(self, t: float, state: RobotState, thrust) -> None:
         """Update the disturbance estimate from the CoM's measured velocity change over the last tick."""
         c = self.cfg
-        velocity = self._to_heading(state.com_velocity[:2])
+        velocity = self.heading.to_frame(state.com_velocity[:2])
         try:
-            stance = self._to_heading(state.foot[f"{self.stance}_foot"]["position"][:2])
-            model = self.lip.acceleration(self._to_heading(state.com[:2]), stance, thrust[0], thrust[1],
+            stance = self.heading.to_frame(state.foot[f"{self.stance}_foot"]["position"][:2])
+            model = self.lip.acceleration(self.heading.to_frame(state.com[:2]), stance, thrust[0], thrust[1],
                                           self.push_force(thrust[0], thrust[1]))
         except ParameterError:  # the fans carry the weight: no pendulum to compare with
             model = None
@@ -594,8 +435,8 @@ class Walker:
         thrust as it winds down, ``a`` the disturbance observer's lateral acceleration."""
         lip, ramp_now = self.lip, self._fan_ramp(t)
         made = np.asarray(getattr(state, "thrust", np.zeros(2)), float)
-        stance = self._to_heading(state.foot[f"{self.stance}_foot"]["position"][:2])[1]
-        com, velocity = self._to_heading(state.com[:2]), self._to_heading(state.com_velocity[:2])
+        stance = self.heading.to_frame(state.foot[f"{self.stance}_foot"]["position"][:2])[1]
+        com, velocity = self.heading.to_frame(state.com[:2]), self.heading.to_frame(state.com_velocity[:2])
         xi = com[1] + velocity[1] / lip.omega(*made)
         n = 10
         dt = max(t_end - t, 0.0) / n
@@ -607,18 +448,20 @@ class Walker:
         return xi
 
     def _stand_step(self, t: float, state: RobotState, foothold: np.ndarray, t_end: float) -> np.ndarray:
-        """Stepping toward a stand: the MPC's next foothold (heading frame, m) moved out sideways, if need be, so that
-        the lateral capture point at touchdown (``t_end``, s; :meth:`_lateral_capture_at`) is inside it by the hips'
-        reach, :data:`HALT_ENTRY_MARGIN` and :data:`HALT_STEP_MARGIN` (for the prediction's error, 0-4 cm measured),
-        and the stand can begin there. The MPC plans a walk in place, whose feet land inside the capture point so that
-        the sway swings back. The foot is moved out at most :data:`HALT_STEP_REACH` from the stance foot; a foothold
-        of the MPC's further out is kept."""
+        """Stepping toward a stand: the MPC's next foothold (heading frame, m) moved out sideways, if need be, past the
+        lateral capture point at touchdown (``t_end``, s; :meth:`_lateral_capture_at`), so the stand can begin there
+        (:meth:`TwoFootStand.step_out`; the prediction's error measured 0-4 cm). The MPC plans a walk in place, whose
+        feet land inside the capture point so that the sway swings back."""
         xi = self._lateral_capture_at(t, state, t_end)
-        stance = self._to_heading(state.foot[f"{self.stance}_foot"]["position"][:2])[1]
+        stance = self.heading.to_frame(state.foot[f"{self.stance}_foot"]["position"][:2])[1]
         sign = 1.0 if _OTHER[self.stance] == "left" else -1.0
-        room = self.hip_reach + HALT_ENTRY_MARGIN + HALT_STEP_MARGIN
-        out = stance + sign * min(max(sign * (xi - stance) + room, 0.0), HALT_STEP_REACH)
-        return np.array([foothold[0], sign * max(sign * foothold[1], sign * out)])
+        return self.stand.step_out(xi, stance, sign, foothold)
+
+    def _halt_refs(self, t: float, state: RobotState, z_ref: float, failed=(False, False)) -> References:
+        """Stand on both feet (:meth:`TwoFootStand.refs`), the foot just landed ramping in."""
+        contact = {self.stance: min(1.0, (t - self.touchdown_time) / self.cfg.ramp_time), _OTHER[self.stance]: 1.0}
+        self.log = {"phase": 5.0}
+        return self.stand.refs(state, z_ref, contact, self.base_rotation, self.posture, failed)
 
     def _expected_touchdown(self, t: float) -> float:
         """When the swing curve brings the foot within ``touch_tolerance`` of the ground (s): before its end, which
@@ -644,7 +487,7 @@ class Walker:
     def _landing_point(self, xy=None) -> np.ndarray:
         """The swing curve's end (foot frame, world) over the planned foothold (or ``xy``)."""
         if xy is None:
-            xy = self._to_world(self.plan.footholds[0] if self._step_target is None else self._step_target)
+            xy = self.heading.to_world(self.plan.footholds[0] if self._step_target is None else self._step_target)
         z = self.ground(float(xy[0]), float(xy[1])) + self.foot_radius - self.cfg.touchdown_depth
         return np.array([xy[0], xy[1], z])
 
@@ -681,7 +524,7 @@ class Walker:
             self._update_push(t, state)
         self._observe(t, state, thrust_now)
         if self._last_t is not None and c.speed_integral_gain > 0:
-            error = self.speed_command - float(self._to_heading(state.com_velocity[:2])[0])
+            error = self.speed_command - float(self.heading.to_frame(state.com_velocity[:2])[0])
             self.speed_integral.update(error, self.speed_command, t - self._last_t)
         self._last_t = t
         if self.phase == "double" and c.halt and self._halted:  # standing: the MPC's steps are not needed
@@ -719,7 +562,7 @@ class Walker:
                                         "com": state.com[:2].copy(), "com_velocity": state.com_velocity[:2].copy()})
                 if c.heading_follow > 0:
                     self._follow_yaw(state)
-                self._halted = c.halt and self._can_stand(state, failed)
+                self._halted = c.halt and self.stand.can_stand(state, failed)
                 if self._halted and self.halt_time is None:
                     self.halt_time = t
                 self.stance, self.touchdown_time, self.phase = swing_side, t, "double"
@@ -731,13 +574,13 @@ class Walker:
         f = plan.thrust[0] if plan is not None else np.zeros(2)
         stance_xy = state.foot[f"{self.stance}_foot"]["position"][:2]
         try:
-            accel_h = self.lip.acceleration(self._to_heading(state.com[:2]), self._to_heading(stance_xy), f[0], f[1],
+            accel_h = self.lip.acceleration(self.heading.to_frame(state.com[:2]), self.heading.to_frame(stance_xy), f[0], f[1],
                                             self.push_force(f[0], f[1]))
         except ParameterError:
             accel_h = np.zeros(2)
         if self.phase == "double":  # two feet: the centre of pressure can move between them, so the speed is servoed
-            accel_h = accel_h + np.array([c.double_support_gain * (self.speed_command - self._to_heading(state.com_velocity[:2])[0]), 0.0])
-        accel = self._to_world(accel_h)
+            accel_h = accel_h + np.array([c.double_support_gain * (self.speed_command - self.heading.to_frame(state.com_velocity[:2])[0]), 0.0])
+        accel = self.heading.to_world(accel_h)
         com = np.array([state.com[0], state.com[1], z_ref])
         com_velocity = np.array([state.com_velocity[0], state.com_velocity[1], 0.0])
         refs = References(com=com, com_velocity=com_velocity, com_acceleration=np.array([accel[0], accel[1], 0.0]),
@@ -780,7 +623,7 @@ class Walker:
             left = 1.0 - (t - self._failure_time) / c.roll_release_time if c.roll_release_time > 0 else 0.0
             rho = self._failure_roll * min(max(left, 0.0), 1.0)
         elif lift >= 1.0:
-            lateral = float(self._to_heading(state.com_velocity[:2])[1])
+            lateral = float(self.heading.to_frame(state.com_velocity[:2])[1])
             rho = min(max(c.roll_gain * lateral, -c.max_roll), c.max_roll)
         else:
             rho = 0.0
@@ -790,7 +633,7 @@ class Walker:
         cos, sin = math.cos(rho), math.sin(rho)
         refs.base_rotation = refs.base_rotation @ np.array([[1.0, 0.0, 0.0], [0.0, cos, -sin], [0.0, sin, cos]])
         accel = -lift * sin * (1.0 + lip.fan_height / lip.z_c) / lip.mass
-        refs.com_acceleration = refs.com_acceleration + np.append(self._to_world([0.0, accel]), 0.0)
+        refs.com_acceleration = refs.com_acceleration + np.append(self.heading.to_world([0.0, accel]), 0.0)
 
     @property
     def _fans_asleep(self) -> bool:
@@ -813,37 +656,31 @@ class Walker:
         """Fans on demand, each walking tick (:class:`~harpy_wbc.locomotion.fan_policy.FansOnDemand`)."""
         error, thrust = None, 0.0
         if self.fan_policy.sleep_after is not None:  # what only the sleep reads
-            error = self._to_heading(state.com_velocity[:2]) - np.array([self.speed_command, 0.0])
+            error = self.heading.to_frame(state.com_velocity[:2]) - np.array([self.speed_command, 0.0])
             thrust = float(np.sum(state.thrust))
         self.fan_policy.update(t, error, thrust, self._failure_time is not None, refs, self.mpc.fan_max,
                                self.lip.max_thrust)
 
     def _set_heading(self, heading: float) -> None:
-        """The walk's heading (rad, world yaw): its frame and the torso's level reference."""
+        """The walk's heading (rad, world yaw); ``cfg.heading`` follows it."""
         self.cfg.heading = heading
-        ch, sh = math.cos(heading), math.sin(heading)
-        self.R_heading = np.array([[ch, -sh], [sh, ch]])  # heading frame -> world (x, y)
-        self.base_rotation = level_rotation(heading)
+        self.heading.set(heading)
 
-    def _yaw_error(self, state: RobotState) -> tuple[float, float]:
-        """The torso's measured yaw and its error from the heading, wrapped to [-pi, pi) (rad)."""
-        R = state.base_rotation
-        yaw = math.atan2(R[1, 0], R[0, 0])
-        return yaw, (yaw - self.cfg.heading + math.pi) % (2.0 * math.pi) - math.pi
+    base_rotation = property(lambda self: self.heading.base_rotation)  # the torso's level reference (world)
 
     def _follow_yaw(self, state: RobotState) -> None:
         """Move the heading ``heading_follow`` of the way to the torso's measured yaw (at a touchdown): the heading
         frame, the torso's reference, the disturbance estimate (kept in the world) and the lane turn with it."""
         c = self.cfg
-        disturbance = self._to_world(self.disturbance)
-        self._set_heading(c.heading + c.heading_follow * self._yaw_error(state)[1])
-        self.disturbance = self._to_heading(disturbance)
-        self.lane = float(self._to_heading(state.com[:2])[1])
+        disturbance = self.heading.to_world(self.disturbance)
+        self._set_heading(c.heading + c.heading_follow * self.heading.yaw_error(state.base_rotation)[1])
+        self.disturbance = self.heading.to_frame(disturbance)
+        self.lane = float(self.heading.to_frame(state.com[:2])[1])
 
     def _yaw_rate_refs(self, refs: References, state: RobotState) -> None:
         """Ask for the yaw rate ``-yaw_rate_gain * (yaw - heading)`` (rad/s) with no yaw stiffness: the reference
         rotation is level at the measured yaw (see the module doc). The rate is about the base's z axis, which is
         the world's to within the torso's roll and pitch (a few degrees)."""
-        yaw, error = self._yaw_error(state)
+        yaw, error = self.heading.yaw_error(state.base_rotation)
         refs.base_rotation = level_rotation(yaw)
         refs.base_angular_velocity = np.array([0.0, 0.0, -self.cfg.yaw_rate_gain * error])

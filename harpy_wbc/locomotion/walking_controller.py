@@ -37,10 +37,10 @@ class WalkingController(WbcController):
         command = super().__call__(m)
         plan = self.walker.plan
         if plan is not None and len(plan.footholds):  # logged, like the capture point, relative to the CoM
-            foothold = self.walker._to_world(plan.footholds[0]) - self.state.com[:2]
+            foothold = self.walker.heading.to_world(plan.footholds[0]) - self.state.com[:2]
             self.log["capture_x"], self.log["capture_y"] = float(foothold[0]), float(foothold[1])
-            self.log["foothold"] = self.walker._to_world(plan.footholds[0])
-            self.log["capture_point"] = self.walker._to_world(plan.dcm)
+            self.log["foothold"] = self.walker.heading.to_world(plan.footholds[0])
+            self.log["capture_point"] = self.walker.heading.to_world(plan.dcm)
             self.log["thrust_plan"] = plan.thrust[0]
             if plan is not self._logged_plan:  # solved on this tick
                 self.log["mpc_solve_us"] = plan.solve_us
