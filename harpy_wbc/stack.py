@@ -114,7 +114,7 @@ class WbcController:
         failed = self.fans.failed
         state.fan_failed = failed  # fans out of use (the planner replans without them)
         for j in range(2):
-            self.qp.builder.fan_enabled[j] = not failed[j]
+            self.qp.builder.thrusters[j].enabled = not failed[j]
         t1 = perf_counter()
         refs = self.reference(m.t, state)
         com_plan = np.array(refs.com, dtype=float)

@@ -112,7 +112,7 @@ def test_every_row_of_the_compiled_build_holds_in_its_solution(built, variant):
     config.weights = dict(config.weights, spring_damping=1.0 if variant % 3 == 1 else 0.0,
                           thrust_net_horizontal=0.5 if variant % 2 else 0.0)
     builder = WbcBuilder(robot, config)
-    builder.fan_enabled[1] = variant != 5
+    builder.thrusters[1].enabled = variant != 5
     q, v = _random(robot, spring=(0.004, 0.0) if variant % 2 else (0.0, 0.003))
     v *= 0.3
     state = RobotState(robot, native=True).update(q, v)

@@ -135,3 +135,68 @@ def test_the_custom_task_example_turns_the_foot_toward_its_target():
     out = _example("custom_task.py")
     assert not out["fell"] and out["error_start"] > 0.09
     assert out["error_end"] < 0.8 * out["error_start"]
+
+
+def test_a_contacts_friction_changed_at_run_time_bounds_the_next_solution(robot):
+    """Ground tilted 20 deg under both feet (the contact frames'): holding the weight takes a tangential force of
+    tan 20 deg = 0.36 of the normal one, inside mu 0.7's pyramid (0.45 per axis), outside mu 0.3's (0.19), where the
+    pyramid binds."""
+    import math
+
+    import pinocchio as pin
+
+    from harpy_wbc.wbc.problem import inscribed_friction
+
+    builder = WbcBuilder(robot, WbcConfig(use_thrusters=False))
+    margin = builder.config.friction_margin
+    state = RobotState(robot).update(robot.q_neutral, np.zeros(robot.model.nv))
+    tilt = pin.exp3(np.array([0.0, math.radians(20.0), 0.0]))
+    refs = References(com=state.com.copy(), posture=robot.q_neutral, contact_rotation={"left": tilt, "right": tilt})
+    ratios = {}
+    for mu in (0.7, 0.3):
+        for contact in builder.contacts.values():
+            contact.set_friction(mu)
+        sol = WbcSolver().solve(builder.build(state, refs))
+        assert sol.ok, sol.diagnosis
+        local = sol.forces @ tilt  # each foot's force in its contact frame (rows: feet)
+        ratios[mu] = float(np.max(np.abs(local[:, :2]) / local[:, 2:3]))
+        assert ratios[mu] <= inscribed_friction(mu, margin) + 1e-6
+    assert ratios[0.7] == pytest.approx(math.tan(math.radians(20.0)), abs=0.05)
+    assert ratios[0.3] == pytest.approx(inscribed_friction(0.3, margin), rel=1e-3)
+    with pytest.raises(ParameterError, match="friction"):
+        builder.contacts["left"].set_friction(float("nan"))
+
+
+def test_a_contact_switched_off_carries_nothing_and_ramps_back_in(robot):
+    builder = WbcBuilder(robot, WbcConfig(use_thrusters=False))
+    left = builder.contacts["left"]
+    left.ramp_time = 4 * builder.config.dt
+    left.deactivate()
+    state = RobotState(robot).update(robot.q_neutral, np.zeros(robot.model.nv))
+    refs = References(com=state.com.copy(), posture=robot.q_neutral)
+    sol = WbcSolver().solve(builder.build(state, refs))
+    assert sol.ok and np.allclose(sol.forces[0], 0.0) and sol.forces[1, 2] > 5.0  # the right foot alone pushes
+    left.activate()
+    caps = []
+    for _ in range(6):
+        p = builder.build(state, refs)
+        caps.append(p.u[p.in_rows["friction_left"]][4])  # the normal force's upper bound: weight x max_normal_force
+    top = builder.config.max_normal_force
+    np.testing.assert_allclose(caps[1:5], np.array([0.25, 0.5, 0.75, 1.0]) * top)
+    assert caps[0] > 1e19 and caps[5] == top  # the first build after switching on: weight 0, the foot still out
+
+
+def test_a_thrusters_lag_and_flag_are_read_each_build(robot):
+    import math
+
+    builder = WbcBuilder(robot, WbcConfig())
+    state = RobotState(robot).update(robot.q_neutral, np.zeros(robot.model.nv))
+    refs = References(com=state.com.copy(), posture=robot.q_neutral, thrust_prev=np.array([[0.0, 10.0], [0.0, 10.0]]))
+    builder.thrusters[1].time_constant = 0.2  # the right fan believed slower
+    p = builder.build(state, refs)
+    lower = p.l[p.in_rows["thrust_right"]][-1]  # along its previous direction it keeps at least beta |T_prev|
+    assert lower == pytest.approx(math.exp(-builder.config.dt / 0.2) * 10.0, rel=1e-12)
+    assert p.l[p.in_rows["thrust_left"]][-1] == pytest.approx(math.exp(-builder.config.dt / 0.1) * 10.0, rel=1e-12)
+    builder.thrusters[0].enabled = False
+    sol = WbcSolver().solve(builder.build(state, refs))
+    assert sol.ok and np.allclose(sol.thrust[0], 0.0)

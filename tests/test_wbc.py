@@ -285,7 +285,7 @@ def test_thrust_share_cap_holds_and_respects_the_lag(robot):
                           thrust_ref=want)
         sol = WbcSolver().solve(builder.build(state, refs))
         assert sol.ok
-        floor = builder.beta * 2 * prev  # the fans cannot spin down faster (vertical previous thrust)
+        floor = float(np.sum(builder.beta * prev))  # the fans cannot spin down faster (vertical previous thrust)
         assert sol.thrust[:, 1].sum() <= max(cap, floor) * 1.001 + 1e-6
 
 
@@ -314,7 +314,7 @@ def test_the_thrust_share_cap_never_cuts_below_what_the_lag_leaves(robot):
         assert lp.status == 0
         cap = p.u[p.in_rows["thrust_share"]][0]
         assert cap >= lp.fun * (1 - 1e-9), (m_l, g_l, m_r, g_r)
-        assert cap >= builder.beta * prev[:, 1].sum()  # the untilted spin-down fits under it
+        assert cap >= float(builder.beta @ prev[:, 1])  # the untilted spin-down fits under it
         assert WbcSolver().solve(p).ok
 
 
@@ -322,11 +322,11 @@ def test_a_fan_out_of_use_is_held_at_zero_whatever_it_still_makes(robot):
     """A fan found failed (or weak) may still spin: the QP holds it at zero and stays feasible."""
     state = RobotState(robot).update(robot.q_neutral, np.zeros(robot.model.nv))
     builder = WbcBuilder(robot, WbcConfig(max_thrust_fraction=0.3))
-    builder.fan_enabled[0] = False
+    builder.thrusters[0].enabled = False
     refs = References(com=state.com.copy(), posture=robot.q_neutral, thrust_prev=np.array([[0.0, 12.0], [0.0, 6.0]]))
     sol = WbcSolver().solve(builder.build(state, refs))
     assert sol.ok, sol.diagnosis
-    assert np.allclose(sol.thrust[0], 0.0) and sol.thrust[1, 1] >= builder.beta * 6.0 - 1e-6
+    assert np.allclose(sol.thrust[0], 0.0) and sol.thrust[1, 1] >= builder.beta[1] * 6.0 - 1e-6
 
 
 def test_held_gimbals_let_the_horizontal_thrust_only_decay(robot):

@@ -22,7 +22,7 @@
 #include <pybind11/stl.h>
 
 extern "C" {
-#include "api.h"  // DAQP (vendored in harpy_wbc/native/daqp, MIT licence)
+#include "api.h"  // DAQP, from its published source package (cmake/daqp.cmake)
 }
 
 #include <array>
@@ -148,7 +148,9 @@ struct Config {
   // indices (Pinocchio layout)
   std::vector<int> act_v, act_q, spring_v, spring_q, dyn_order;
   Vec tau_max, q_lower, q_upper, v_max, chord_cos;
-  double damping = 0, k_s = 0, c_s = 0, f0 = 0, t_max = 0, gimbal = 0, beta = 0, mu_eff = 0, mass = 0;
+  double damping = 0, k_s = 0, c_s = 0, f0 = 0, gimbal = 0, mass = 0, gravity = 9.81;
+  // per thruster (left, right): the largest thrust (N) and the one-tick lag factor; per contact: the pyramid's mu
+  std::array<double, 2> t_max{0.0, 0.0}, beta{0.0, 0.0}, mu_eff{0.0, 0.0};
   double dt = 0.002, gimbal_hold_slew = 0, min_normal_force = 0, max_normal_force = 0, joint_limit_horizon = 0.02;
   double min_collective_thrust = 0.0, torso_yaw_share = 1.0;
   bool use_thrusters = true;
@@ -248,8 +250,8 @@ struct Builder {
     for (int i = 0; i < n; ++i) violation = std::max(violation, std::max(lb[i] - x[i], x[i] - ub[i]));
     if (!x.allFinite()) violation = NAN;
     sol.head(n_act) = G.middleRows(n_eq, n_act) * x + out.head(n_act);
-    const double beta = c.beta;
     for (int j = 0; j < 2; ++j) {
+      const double beta = c.beta[j];
       const double tx = x[nv + 6 + 2 * j], tz = x[nv + 7 + 2 * j];
       const double magnitude = std::sqrt(tx * tx + tz * tz);
       const double command = beta < 1.0 ? (magnitude - beta * out[6 + j]) / (1.0 - beta) : magnitude;
@@ -388,7 +390,7 @@ struct Builder {
       if (alpha > 0.0) {
         active[i] = true;
         const Vec3 t1 = contact_R[i].col(0), t2 = contact_R[i].col(1), nrm = contact_R[i].col(2);
-        const double mu = c.mu_eff;
+        const double mu = c.mu_eff[i];
         G.block(fr, fs, 1, 3) = (t1 - mu * nrm).transpose();
         G.block(fr + 1, fs, 1, 3) = (-t1 - mu * nrm).transpose();
         G.block(fr + 2, fs, 1, 3) = (t2 - mu * nrm).transpose();
@@ -405,7 +407,7 @@ struct Builder {
     const bool any_active = active[0] || active[1];
 
     // ---- thrust: reachable magnitude (spin-up lag), one way
-    const double beta = c.beta;
+    const auto &beta = c.beta;
     double prev[2][2], mags[2];
     for (int j = 0; j < 2; ++j) {
       prev[j][0] = r[R_THRUST_PREV + 2 * j];
@@ -417,7 +419,7 @@ struct Builder {
     for (int j = 0; j < 2; ++j) {
       const int tr = c.row_thrust[j];
       const int ts = nv + 6 + 2 * j;
-      for (int ch = 0; ch < n_ch; ++ch) gup[tr + 2 + ch] = (beta * mags[j] + (1.0 - beta) * c.t_max) * c.chord_cos[ch];
+      for (int ch = 0; ch < n_ch; ++ch) gup[tr + 2 + ch] = (beta[j] * mags[j] + (1.0 - beta[j]) * c.t_max[j]) * c.chord_cos[ch];
       if (mags[j] > 1e-6) {
         G(tr + 2 + n_ch, ts) = prev[j][0] / mags[j];
         G(tr + 2 + n_ch, ts + 1) = prev[j][1] / mags[j];
@@ -425,12 +427,12 @@ struct Builder {
         G(tr + 2 + n_ch, ts) = 0.0;
         G(tr + 2 + n_ch, ts + 1) = 1.0;
       }
-      glo[tr + 2 + n_ch] = (c.use_thrusters && r[R_FAN_ENABLED + j] > 0.5) ? beta * mags[j] : -BIG;
+      glo[tr + 2 + n_ch] = (c.use_thrusters && r[R_FAN_ENABLED + j] > 0.5) ? beta[j] * mags[j] : -BIG;
       lb[ts + 1] = 0.0;
       if (c.gimbal == 0.0) {
         lb[ts] = ub[ts] = 0.0;
       } else if (r[R_HOLD_GIMBALS] > 0.5) {  // the tilt held: it decays with the lag, grows at most at the slew
-        const double x = beta * std::abs(prev[j][0]) + c.gimbal_hold_slew * c.dt + 1e-6;
+        const double x = beta[j] * std::abs(prev[j][0]) + c.gimbal_hold_slew * c.dt + 1e-6;
         lb[ts] = -x;
         ub[ts] = x;
       }
@@ -447,17 +449,17 @@ struct Builder {
     }
 
     // ---- the fans' share of the weight (never below what the spin-down lag leaves)
-    double floor = 0.0;  // the collective t_z of the spin-down along the previous directions (see the Python builder)
+    double floor = 0.0;  // the collective t_z of the spin-down along the previous directions (see WbcBuilder.build)
     for (int j = 0; j < 2; ++j)
-      if (mags[j] > 1e-6 && r[R_FAN_ENABLED + j] > 0.5) floor += beta * prev[j][1];
+      if (mags[j] > 1e-6 && r[R_FAN_ENABLED + j] > 0.5) floor += beta[j] * prev[j][1];
     const double fraction = r[R_FRACTION];
-    const double cap = std::max(fraction * c.mass * 9.81, floor * 1.0001 + 1e-9);
+    const double cap = std::max(fraction * c.mass * c.gravity, floor * 1.0001 + 1e-9);
     gup[c.row_share] = any_active ? cap : BIG;
     if (c.min_collective_thrust > 0) {
       const double chord_min = c.chord_cos.minCoeff();
       double reach = 0.0;
       for (int j = 0; j < 2; ++j)
-        if (r[R_FAN_ENABLED + j] > 0.5) reach += (beta * mags[j] + (1.0 - beta) * c.t_max) * chord_min;
+        if (r[R_FAN_ENABLED + j] > 0.5) reach += (beta[j] * mags[j] + (1.0 - beta[j]) * c.t_max[j]) * chord_min;
       glo[c.row_share] = std::min(std::min(c.min_collective_thrust, 0.98 * reach), 0.98 * gup[c.row_share]);
     } else {
       glo[c.row_share] = -BIG;
@@ -628,7 +630,7 @@ PYBIND11_MODULE(_wbc_tick, m) {
 #define FIELD(name) .def_readwrite(#name, &Config::name)
       FIELD(act_v) FIELD(act_q) FIELD(spring_v) FIELD(spring_q) FIELD(dyn_order) FIELD(tau_max) FIELD(q_lower)
       FIELD(q_upper) FIELD(v_max) FIELD(chord_cos) FIELD(damping) FIELD(k_s) FIELD(c_s) FIELD(f0) FIELD(t_max)
-      FIELD(gimbal) FIELD(beta) FIELD(mu_eff) FIELD(mass) FIELD(dt) FIELD(gimbal_hold_slew) FIELD(min_normal_force) FIELD(max_normal_force)
+      FIELD(gimbal) FIELD(beta) FIELD(mu_eff) FIELD(mass) FIELD(gravity) FIELD(dt) FIELD(gimbal_hold_slew) FIELD(min_normal_force) FIELD(max_normal_force)
       FIELD(joint_limit_horizon) FIELD(min_collective_thrust) FIELD(torso_yaw_share) FIELD(use_thrusters) FIELD(com_kp)
       FIELD(com_kd) FIELD(torso_kp) FIELD(torso_kd) FIELD(swing_kp) FIELD(swing_kd) FIELD(posture_kp) FIELD(posture_kd)
       FIELD(angular_momentum_kd) FIELD(contact_kv) FIELD(spring_kd) FIELD(spring_load_kp)

@@ -40,8 +40,10 @@ GOVERNOR_KEY = Key("governor", True, "on: the ERG governs the CoM reference the 
                    "reference goes to the QP as planned (an ablation)")
 ROLL_TERM_KEY = Key("roll_term", True, "on: the walker's LIP, its MPC and capture point carry the fans' roll torque; "
                     "off: the pendulum's pivot ignores it (an ablation)")
+PLAN_MU_KEY = Key("plan_mu", 0.0, "the ground's friction coefficient the QP's contacts plan with (0: the parameter "
+                  "file's 0.7; the plant's is mu)", 0.0, 3.0)
 # every full-stack scenario's keys beside its own: the controller's view, the robot as it is, the ablations
-STACK_KEYS = (ESTIMATOR_KEY, NAN_KEY, *PLANT_KEYS, FRICTION_COMP_KEY, GOVERNOR_KEY, ROLL_TERM_KEY)
+STACK_KEYS = (ESTIMATOR_KEY, NAN_KEY, *PLANT_KEYS, FRICTION_COMP_KEY, PLAN_MU_KEY, GOVERNOR_KEY, ROLL_TERM_KEY)
 
 
 def walking_setup(params: dict, seed: int, *, terrain: Terrain | None = None, walker: dict | None = None,
@@ -96,6 +98,9 @@ def walking_setup(params: dict, seed: int, *, terrain: Terrain | None = None, wa
         estimator = BaseStateEstimator(robot, plant.config.control_dt, ground=t.height, normal=t.normal_rotation)
         estimator.reset(q0)  # the world frame is where the robot starts, at rest
     controller = WalkingController(robot, walk, config, governor=governor, estimator=estimator)
+    if params.get("plan_mu", 0.0) > 0.0:
+        for contact in controller.qp.builder.contacts.values():
+            contact.set_friction(float(params["plan_mu"]))
     nominal = float(robot.q_neutral[2])
 
     def extra_metrics(log) -> dict:

@@ -44,8 +44,9 @@ class FanMonitor:
     model has 0.1 s was otherwise found "failed" 28 ms into a walk, both fans at once.
     """
 
-    def __init__(self, beta: float, tolerance: float = 2.0, ticks: int = 10, resync: float = 0.5):
-        self.beta, self.tolerance, self.ticks, self.resync = beta, tolerance, ticks, resync
+    def __init__(self, beta, tolerance: float = 2.0, ticks: int = 10, resync: float = 0.5):
+        self.beta = np.broadcast_to(np.asarray(beta, dtype=float), (2,)).tolist()  # per fan (left, right)
+        self.tolerance, self.ticks, self.resync = tolerance, ticks, resync
         self.failed = [False, False]
         self.failure_time: list[float | None] = [None, None]
         self._model: list | None = None  # per fan, the thrust the lag model predicts (N)
@@ -74,7 +75,7 @@ class FanMonitor:
                 self.failed[j], self.failure_time[j] = True, t
             if model[j] - measured[j] <= self.resync and not self.failed[j]:
                 model[j] = measured[j]  # healthy: follow the measurement
-            model[j] = beta * model[j] + (1.0 - beta) * command[j]
+            model[j] = beta[j] * model[j] + (1.0 - beta[j]) * command[j]
 
 
 @dataclass

@@ -39,6 +39,7 @@ the MPC's), ``force_regularization``, and a small ``acceleration_regularization`
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -46,10 +47,12 @@ import numpy as np
 
 from harpy_wbc import native as native_tick
 from harpy_wbc.errors import ParameterError, UnknownNameError, is_nonnegative_number
-from harpy_wbc.model.robot import ACTUATED_JOINTS, SPRING_JOINTS, HarpyModel
+from harpy_wbc.model.robot import ACTUATED_JOINTS, SPRING_JOINTS, THRUSTER_FRAMES, HarpyModel
+from harpy_wbc.wbc.contact import Contact
 from harpy_wbc.wbc.state import RobotState, native_state_prototype
 from harpy_wbc.wbc.task import Task
-from harpy_wbc.world.constants import SIDES
+from harpy_wbc.wbc.thruster import Thruster
+from harpy_wbc.world.constants import GRAVITY, SIDES
 
 SPRING_STOP_TOLERANCE = 1e-3  # m
 
@@ -329,17 +332,16 @@ class WbcBuilder:
         self.spring = (spring.stiffness, spring.damping, spring.preload)
         self.spring_stroke = spring.stroke  # m
         th = p.thruster
+        # the thrusters and contacts as data (read each build; the gimbal's range and rate at construction, since
+        # the gimbal cone's rows are constant)
+        self.thrusters = [Thruster(side, frame, th.max_thrust, th.time_constant, th.gimbal_range, th.gimbal_rate)
+                          for side, frame in zip(SIDES, THRUSTER_FRAMES)]
+        self.contacts = {side: Contact(side, p.contact.friction) for side in SIDES}
+        self._data_key = None  # the thrusters' and contacts' numbers the compiled builder was set up with
         self.t_max = th.max_thrust
         self.gimbal = th.gimbal_range if self.config.use_gimbal else 0.0
         self.gimbal_step = th.gimbal_rate * self.config.dt  # rad: how far a gimbal turns in one tick
         self._tan_gimbal = math.tan(self.gimbal)
-        tau = th.time_constant
-        dt = self.config.dt
-        # the fans' first-order lag over one tick with a constant command: T_next = beta T_now + (1 - beta) T_cmd.
-        # T_next is what the fan makes at the end of the tick, which is what the next measurement reads
-        # (using the tick's mean instead lets a cap ratchet up: the end value overshoots the mean)
-        self.beta = math.exp(-dt / tau) if tau > 0 else 0.0
-        self.mu_eff = inscribed_friction(p.contact.friction, self.config.friction_margin)
         self.mass = robot.mass
         # thrust magnitude chords: angles -gamma .. gamma in 4 segments (1 segment without gimbal)
         n_seg = 4 if self.gimbal > 0 else 1
@@ -366,7 +368,6 @@ class WbcBuilder:
         self.H_const = None
         self._weights_seen = None  # (the weights mapping, its version) the constant cost was built with
         self._user_tasks: dict = {}  # name -> Task (harpy_wbc.wbc.task), in the order added
-        self.fan_enabled = [True, True]  # [left, right]; a fan found failed is left out of the allocation
         # row blocks (indices into G)
         r = self.n_eq
         self.rows = {"dynamics": slice(0, self.n_eq), "torque_limits": slice(r, r + 6)}
@@ -412,7 +413,9 @@ class WbcBuilder:
         c.chord_cos = self._chord_cos.copy()
         c.damping = float(self.damping)
         c.k_s, c.c_s, c.f0 = (float(x) for x in self.spring)
-        c.t_max, c.gimbal, c.beta, c.mu_eff, c.mass = float(self.t_max), float(self.gimbal), self.beta, self.mu_eff, self.mass
+        c.t_max, c.beta = [th.max_thrust for th in self.thrusters], self.beta.tolist()
+        c.mu_eff = [inscribed_friction(self.contacts[side].friction, cfg.friction_margin) for side in SIDES]
+        c.gimbal, c.mass, c.gravity = float(self.gimbal), self.mass, GRAVITY
         for name in ("dt", "gimbal_hold_slew", "min_normal_force", "max_normal_force", "joint_limit_horizon", "min_collective_thrust",
                      "use_thrusters", "torso_yaw_share", "com_kp", "com_kd", "torso_kp", "torso_kd", "swing_kp", "swing_kd", "posture_kp",
                      "posture_kd", "angular_momentum_kd", "contact_kv", "spring_kd", "spring_load_kp", "spring_load_kd"):
@@ -427,14 +430,38 @@ class WbcBuilder:
         c.stop_tolerance = SPRING_STOP_TOLERANCE
         c.min_contact_weight = MIN_CONTACT_WEIGHT
         b = mod.Builder(c)
+        self._data_key = self._thrusters_and_contacts()
         self._H = np.zeros_like(self.H_const)
         self._native_out = np.zeros(9)
+        self._native_beta = np.array(c.beta)
         self._native_refs = np.zeros(mod.REFS_SIZE)
         b.bind(self.G, self.glo, self.gup, self.lb, self.ub, self._H, self.H_const, self._g, self.K, self.k,
                self._native_out, self._native_refs)
         self._native_builder = b
         self._native_solve = (b, (self.G, self.glo, self.gup, self.lb, self.ub, self._H, self._g))
         self._native_problem: WbcProblem | None = None
+
+    @property
+    def beta(self) -> np.ndarray:
+        """Each fan's lag over one tick with a constant command, ``T_next = beta T_now + (1 - beta) T_cmd`` (left,
+        right). ``T_next`` is what the fan makes at the end of the tick, which is what the next measurement reads
+        (using the tick's mean instead lets a cap ratchet up: the end value overshoots the mean)."""
+        return np.array([th.lag_factor(self.config.dt) for th in self.thrusters])
+
+    def _thrusters_and_contacts(self) -> tuple:
+        """The thrusters' and contacts' numbers the compiled builder holds (a change sets it up again)."""
+        return (tuple((th.max_thrust, th.time_constant) for th in self.thrusters),
+                tuple(self.contacts[side].friction for side in SIDES))
+
+    def _contact_weights(self, refs: References) -> References:
+        """``refs`` with each contact's own weight (its active flag and ramp) on the planner's (a copy if any
+        differs from 1)."""
+        dt = self.config.dt
+        weights = {side: contact.weight(dt) for side, contact in self.contacts.items()}
+        if all(w == 1.0 for w in weights.values()):
+            return refs
+        contact = {side: refs.contact.get(side, 0.0) * weights[side] for side in SIDES}
+        return dataclasses.replace(refs, contact={side: w for side, w in contact.items() if w > 0.0})
 
     def _task_key(self, refs: References, active) -> tuple:
         """What decides the task rows' layout: active contacts, swing feet, posture, thrust plan, net-thrust cost,
@@ -501,10 +528,10 @@ class WbcBuilder:
 
     def _build_native(self, s: RobotState, refs: References) -> WbcProblem:
         """:meth:`build`'s rows, written by the compiled builder into this builder's buffers."""
-        if self._native_builder is None:
+        if self._native_builder is None or self._data_key != self._thrusters_and_contacts():
             self._setup_native()
-        n_rows = self._native_builder.build_refs(self._compiled_state(s), refs, self.config.max_thrust_fraction, self.fan_enabled[0],
-                                                 self.fan_enabled[1])
+        n_rows = self._native_builder.build_refs(self._compiled_state(s), refs, self.config.max_thrust_fraction,
+                                                 self.thrusters[0].enabled, self.thrusters[1].enabled)
         tasks, expected = self._layout(refs, refs.feet_in_contact())
         if n_rows != expected:
             raise RuntimeError(f"the compiled builder wrote {n_rows} task rows, the layout has {expected}")
@@ -514,7 +541,7 @@ class WbcBuilder:
             problem = self._native_problem = WbcProblem(
                 H=self._H, g=self._g, A=G[:n_eq], b=glo[:n_eq], C=G[n_eq:], l=glo[n_eq:], u=gup[n_eq:], lb=self.lb,
                 ub=self.ub, eq_rows=self.eq_rows, in_rows=self.in_rows, tasks=tasks, task_rows=(), torque_map=(G[n_eq:self.layout.nv], out[0:6]),
-                layout=self.layout, thrust_lag=(self.beta, out[6:8]), G=G, glo=glo, gup=gup, native=self._native_solve)
+                layout=self.layout, thrust_lag=(self._native_beta, out[6:8]), G=G, glo=glo, gup=gup, native=self._native_solve)
         problem.tasks = tasks
         problem.task_rows = (self.K[:n_rows], self.k[:n_rows])
         return problem
@@ -539,11 +566,10 @@ class WbcBuilder:
 
         The returned problem's arrays are the builder's own buffers, valid until the next ``build``.
         """
-        cfg, L, nv = self.config, self.layout, self.layout.nv
-        w = cfg.weights
+        w = self.config.weights
         if self.H_const is None or self._weights_seen != (id(w), w.version):
             self._refresh_weights()
-        if refs.spring_load is not None:  # before either build path reads them
+        if refs.spring_load is not None:  # before the compiled build reads them
             for side, load in refs.spring_load.items():
                 if side not in SIDES or not is_nonnegative_number(load):
                     raise ParameterError(f"References.spring_load needs left/right loads >= 0 N, got {side!r}: {load!r}")
@@ -551,6 +577,7 @@ class WbcBuilder:
         if f_reg is not None and not is_nonnegative_number(f_reg):
             raise ParameterError(f"References.force_regularization must be a weight >= 0, got {f_reg!r}")
         self._g[:] = 0.0  # the compiled build writes only the entries its rows use
+        refs = self._contact_weights(refs)
         problem = self._build_native(s, refs)
         problem.gimbal_bounds = self._gimbal_wedge(refs, problem.thrust_lag[1])
         return self._add_user_tasks(problem, s, refs)

@@ -194,7 +194,8 @@ class WbcSolver:
         thrust = x[p.layout.thrusts].reshape(2, 2)
         beta, prev = p.thrust_lag
         magnitude = np.sqrt((thrust * thrust).sum(axis=1))
-        command = (magnitude - beta * prev) / (1.0 - beta) if beta < 1.0 else magnitude
+        beta = np.asarray(beta, dtype=float)
+        command = np.where(beta < 1.0, (magnitude - beta * prev) / np.where(beta < 1.0, 1.0 - beta, 1.0), magnitude)
         g_max, t_max = self.gimbal_range, self.max_thrust
         gimbal = [min(max(math.atan2(tx, tz), -g_max), g_max) if tz > 1e-9 else 0.0 for tx, tz in thrust]
         return _solved(p, x, T @ x + t0, np.array([min(max(c, 0.0), t_max) for c in command]), np.array(gimbal),
