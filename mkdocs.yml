@@ -54,6 +54,7 @@ nav:
       - thruster-failure: scenarios/thruster-failure.md
   - Campaigns: campaigns.md
   - Results: results.md
+  - Ablations: ablations.md
   - Command line and metrics: cli.md
   - Benchmarks: bench.md
   - API reference: api.md

@@ -105,6 +105,86 @@ def robustness_section(directory: Path) -> list[str]:
     return out
 
 
+def _rows(name: str) -> list[dict] | None:
+    from harpy_wbc.campaigns.table import read_table
+
+    directory = ROOT / "out" / name
+    return read_table(directory).to_pylist() if (directory / "runs").is_dir() else None
+
+
+def ablations_section() -> list[str]:
+    """The governor's and the roll term's ablations (campaigns/governor_*.toml, roll_term.toml), with a figure."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out = ["## Ablations", ""]
+    governed = []
+    for name, key, label in (("governor_walk", "speed", "walk at {} m/s"), ("governor_slope", "slope_deg", "slope {} deg"),
+                             ("governor_jump", "obstacle_height_m", "jump over {} m")):
+        rows = _rows(name)
+        for value in sorted({r[f"param_{key}"] for r in rows or []}):
+            pair = {r["param_governor"]: r for r in rows if r[f"param_{key}"] == value and r["seed"] == 0}
+            if True in pair and False in pair:
+                governed.append([label.format(value), *[pair[g]["constraint_violations"] for g in (True, False)],
+                                 *[_verdict(pair[g]) for g in (True, False)]])
+    if governed:
+        out += ["`governor=on|off` (`campaigns/governor_walk.toml`, `governor_slope.toml`, `governor_jump.toml`):"
+                " `constraint_violations`, control ticks with a foot at its friction cone's edge, pulling, or a fan out"
+                " of range (walk 8 s, slope 14 s, jump 10 s).", "",
+                _table(["run", "violations, governor on", "off", "success on", "off"], governed), ""]
+    rows = _rows("roll_term")
+    roll = []
+    if rows:
+        impulses = sorted({r["param_impulse_ns"] for r in rows})
+        for i in impulses:
+            roll.append([i, *[sum(r["success"] for r in rows if r["param_impulse_ns"] == i and r["param_roll_term"] is on)
+                              for on in (True, False)], sum(1 for r in rows if r["param_impulse_ns"] == i) // 2])
+        out += ["`roll_term=on|off` (`campaigns/roll_term.toml`): sideways pushes walking at 0.3 m/s, left and right,"
+                " 8 push times over 1.4 s; recovered of each set.", "",
+                _table(["impulse (N s)", "roll term on", "off", "of"], roll), ""]
+    rows = _rows("thesis_thrust")
+    if rows:
+        table = []
+        for kp in sorted({r["param_roll_kp"] for r in rows}):
+            mine = [r for r in rows if r["param_roll_kp"] == kp]
+            walking = sorted({r["param_thrust_cap_n"] for r in mine
+                              if all(x["success"] for x in mine if x["param_thrust_cap_n"] == r["param_thrust_cap_n"])})
+            free = [r for r in mine if r["param_thrust_cap_n"] == max(x["param_thrust_cap_n"] for x in mine)]
+            table.append([kp, walking[0] if walking else None, round(max(max(r["thrust_max_n_left"], r["thrust_max_n_right"])
+                                                                       for r in free), 1),
+                          round(max(r["max_roll_deg"] for r in free), 2),
+                          round(max(r["max_roll_deg"] for r in mine if r["param_thrust_cap_n"] == 0.0), 2)])
+        out += ["`campaigns/thesis_thrust.toml`: drop-walk (5 s, the gantry holding pitch and yaw), each fan's command"
+                " capped, three IMU noise seeds; the least cap at which every run walks, and what the uncapped PID asks.",
+                "", _table(["roll kp (N/rad)", "least thrust that walks (N)", "uncapped peak (N)", "uncapped max roll (deg)",
+                            "no-thrust max roll (deg)"], table), ""]
+    if governed or roll:
+        figures = ROOT / "docs" / "figures" / "ablations"
+        figures.mkdir(parents=True, exist_ok=True)
+        fig, axes = plt.subplots(1, 2, figsize=(10, 3.6))
+        if governed:
+            x = range(len(governed))
+            axes[0].bar([i - 0.2 for i in x], [g[1] for g in governed], 0.4, label="governor on")
+            axes[0].bar([i + 0.2 for i in x], [g[2] for g in governed], 0.4, label="governor off")
+            axes[0].set_xticks(list(x), [g[0] for g in governed], rotation=30, ha="right", fontsize=8)
+            axes[0].set_ylabel("constraint_violations (ticks)")
+            axes[0].legend(fontsize=8)
+        if roll:
+            x = range(len(roll))
+            axes[1].bar([i - 0.2 for i in x], [r[1] for r in roll], 0.4, label="roll term on")
+            axes[1].bar([i + 0.2 for i in x], [r[2] for r in roll], 0.4, label="roll term off")
+            axes[1].set_xticks(list(x), [f"{r[0]:g} N s" for r in roll])
+            axes[1].set_ylabel(f"sideways pushes recovered (of {roll[0][3]})")
+            axes[1].legend(fontsize=8)
+        fig.tight_layout()
+        fig.savefig(figures / "ablations.png", dpi=110)
+        plt.close(fig)
+        out += ["![the governor's and the roll term's ablations](figures/ablations/ablations.png)", ""]
+    return out
+
+
 def render(goals: dict, push: dict | None) -> str:
     runs = goals["runs"]
 
@@ -165,6 +245,7 @@ def render(goals: dict, push: dict | None) -> str:
         out += faults_section(ROOT / "out" / "single_faults")
     if (ROOT / "out" / "robustness" / "runs").is_dir():
         out += robustness_section(ROOT / "out" / "robustness")
+    out += ablations_section()
     return "\n".join(out)
 
 

@@ -50,7 +50,7 @@ def dask_client(scheduler: str | None, workers: int | None):
             raise ParameterError(f"--scheduler {scheduler}: cannot connect ({exc})") from None
     n = workers or os.cpu_count() or 1
     cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
-                           dashboard_address=None, silence_logs=logging.ERROR, scheduler_kwargs={"idle_timeout": "600s"},
+                           dashboard_address=None, silence_logs=logging.CRITICAL, scheduler_kwargs={"idle_timeout": "600s"},
                            death_timeout=60, env={"HARPY_WBC_MPC_BUDGET_S": DETERMINISTIC_BUDGET_S})
     return Client(cluster), cluster
 
