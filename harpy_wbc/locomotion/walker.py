@@ -114,6 +114,7 @@ from harpy_wbc.locomotion.observer import DisturbanceObserver, SpeedIntegral
 from harpy_wbc.locomotion.slope_push import SlopePush, push_angle
 from harpy_wbc.locomotion.two_foot_stand import TwoFootStand, hip_reach
 from harpy_wbc.model.robot import HarpyModel
+from harpy_wbc.mpc.beside import MpcBeside
 from harpy_wbc.mpc.lip_mpc import LipMpc, MpcConfig, MpcPlan
 from harpy_wbc.reduced.lip import ThrusterLip
 from harpy_wbc.wbc.problem import References
@@ -124,6 +125,7 @@ if TYPE_CHECKING:
     from harpy_wbc.world.terrain import Terrain
 
 _OTHER = {"left": "right", "right": "left"}
+MPC_BESIDE_DELAY_TICKS = 2  # with the MPC beside the tick, its plan is taken this many ticks after it was sent
 SPEED_BIAS_FLOOR = 0.05  # m/s: the speed integral's bound at a zero command (WalkerConfig.speed_bias_fraction)
 
 
@@ -165,6 +167,7 @@ class WalkerConfig:
     roll_gain: float = 0.3  # rad per m/s: with the fans lifting, the torso rolls against the lateral velocity (module doc)
     max_roll: float = 0.3  # rad, ... at most this far
     roll_release_time: float = 0.3  # s: after a fan failure the roll eases back to level over this (0: at once)
+    mpc_beside: bool = False  # the MPC in its own process beside the tick: its plan reaches the QP 2 ticks later
     fans_on_demand: bool = False  # the fans idle (no thrust planned or allowed) until the walker sees an impulse (module doc)
     fans_sleep_after: float | None = None  # s: with fans_on_demand, woken fans sleep again once calm this long (None: never)
     fans_sleep_ramp: float = 1.0  # s: ... winding their collective down to 0 over this
@@ -253,6 +256,8 @@ class Walker:
         self.touchdown_time = -math.inf
         self.plan: MpcPlan | None = None
         self._next_mpc = -math.inf
+        self._plan_wait = 0  # ticks until the plan sent to the MPC beside the tick is taken (mpc_beside)
+        self._pending_lag = np.zeros(2)  # the pivot lag of the plan sent (m, heading frame)
         self.observer = DisturbanceObserver(c.observer_time, c.observer_impulse)
         self.speed_integral = SpeedIntegral(c.speed_integral_gain, c.max_speed_bias, c.speed_bias_fraction,
                                             SPEED_BIAS_FLOOR)
@@ -310,7 +315,7 @@ class Walker:
         self._set_step_width(0.5 * abs(float(feet[0][1] - feet[1][1])) if c.step_width is None else c.step_width)
         self.hip_reach = hip_reach(self.robot)
         self.stand = TwoFootStand(self.lip, self.hip_reach, self.robot.params.thruster.gimbal_range, self.heading)
-        self.mpc = LipMpc(self.lip, self.mpc_config)
+        self.mpc = self._make_mpc()
         if c.fans_on_demand:  # asleep: the MPC plans no thrust until an impulse wakes the fans (_observe)
             self.mpc.fan_max[:] = 0.0
         self._stand_com = state.com.copy()
@@ -330,7 +335,12 @@ class Walker:
         return float(p[2]) - self.foot_radius - self.ground(float(p[0]), float(p[1]))
 
     # ---------------------------------------------------------------------------------------------
-    def _replan(self, t: float, state: RobotState, thrust_now) -> MpcPlan:
+    def _make_mpc(self):
+        """The walker's MPC: in this process, or beside it (``mpc_beside``)."""
+        return MpcBeside(self.lip, self.mpc_config) if self.cfg.mpc_beside else LipMpc(self.lip, self.mpc_config)
+
+    def _mpc_problem(self, t: float, state: RobotState, thrust_now) -> tuple[tuple, dict]:
+        """The MPC's problem of this tick: :meth:`LipMpc.solve`'s arguments."""
         c = self.cfg
         stance_foot = state.foot[f"{self.stance}_foot"]["position"][:2]
         if self.phase == "swing":
@@ -338,12 +348,35 @@ class Walker:
         else:
             t_remaining = max(self.touchdown_time + c.double_support_time + c.swing_time - t, 0.02)
         s = np.concatenate([self.heading.to_frame(state.com[:2]), self.heading.to_frame(state.com_velocity[:2])])
-        plan = self.mpc.solve(s, self.heading.to_frame(stance_foot) - self.pivot_lag, self.stance, t_remaining,
-                              velocity_ref=(self.speed_command + self.speed_bias, 0.0), thrust_now=thrust_now, lane=self.lane,
-                              disturbance=self.disturbance, reach_shift=float(self.pivot_lag[0]),
-                              lean_window=self.lean_window(state))
+        return (s, self.heading.to_frame(stance_foot) - self.pivot_lag, self.stance, t_remaining), dict(
+            velocity_ref=(self.speed_command + self.speed_bias, 0.0), thrust_now=thrust_now, lane=self.lane,
+            disturbance=self.disturbance, reach_shift=float(self.pivot_lag[0]), lean_window=self.lean_window(state))
+
+    def _replan(self, t: float, state: RobotState, thrust_now) -> None:
+        """Re-plan from this tick's state: at once, or (``mpc_beside``) sent now and taken
+        :data:`MPC_BESIDE_DELAY_TICKS` ticks later, while the plant steps (a fixed delay keeps a run deterministic)."""
+        args, kwargs = self._mpc_problem(t, state, thrust_now)
+        if self.cfg.mpc_beside:
+            if self.mpc.pending:  # (a re-plan before the last plan was taken: take it first)
+                self._collect_plan()
+            self.mpc.submit(*args, **kwargs)
+            self._pending_lag = self.pivot_lag.copy()
+            self._plan_wait = MPC_BESIDE_DELAY_TICKS
+            return
+        plan = self.mpc.solve(*args, **kwargs)
         plan.footholds = plan.footholds + self.pivot_lag  # the feet land ahead of the pivots planned
-        return plan
+        self.plan = plan
+
+    def _collect_plan(self) -> None:
+        """The plan sent at the last tick (``mpc_beside``), once it is in."""
+        plan = self.mpc.result()
+        plan.footholds = plan.footholds + self._pending_lag
+        self.plan = plan
+
+    def close(self) -> None:
+        """Stop what the walker started (the MPC's process)."""
+        if isinstance(self.mpc, MpcBeside):
+            self.mpc.close()
 
     def ground_rise(self, state: RobotState) -> float:
         """The ground's slope along the heading ``friction_lookahead`` ahead of the CoM (rad, + uphill)."""
@@ -389,7 +422,8 @@ class Walker:
             self.mpc_config.step_time = c.swing_time + c.double_support_time
             self._set_step_width(c.step_width if c.step_width is not None else self.mpc_config.nominal_width)
             fan_max = self.mpc.fan_max.copy()
-            self.mpc = LipMpc(self.lip, self.mpc_config)
+            self.close()
+            self.mpc = self._make_mpc()
             self.mpc.fan_max[:] = fan_max
         for j in range(2):
             if failed[j]:
@@ -529,8 +563,12 @@ class Walker:
         self._last_t = t
         if self.phase == "double" and c.halt and self._halted:  # standing: the MPC's steps are not needed
             return self._halt_refs(t, state, z_ref, failed)
+        if c.mpc_beside and self.mpc.pending:
+            self._plan_wait -= 1
+            if self._plan_wait <= 0:
+                self._collect_plan()
         if t >= self._next_mpc:
-            self.plan = self._replan(t, state, thrust_now)
+            self._replan(t, state, thrust_now)
             self._next_mpc = t + c.mpc_period
         swing_side = _OTHER[self.stance]
         if self.phase == "double":

@@ -29,6 +29,10 @@ class WalkingController(WbcController):
         self.walker = walker
         self._logged_plan = None  # the MPC plan whose solve time is logged already
 
+    def close(self) -> None:
+        """Stop what the walker started (the MPC's process, with ``mpc_beside``)."""
+        self.walker.close()
+
     @property
     def mpc_failures(self) -> int:
         return self.walker.mpc.failures if self.walker.mpc is not None else 0

@@ -42,8 +42,11 @@ ROLL_TERM_KEY = Key("roll_term", True, "on: the walker's LIP, its MPC and captur
                     "off: the pendulum's pivot ignores it (an ablation)")
 PLAN_MU_KEY = Key("plan_mu", 0.0, "the ground's friction coefficient the QP's contacts plan with (0: the parameter "
                   "file's 0.7; the plant's is mu)", 0.0, 3.0)
+MPC_BESIDE_KEY = Key("mpc_beside", False, "on: the MPC runs in its own process beside the whole-body tick, its plan "
+                     "reaching the QP one control period later (off: solved within the tick)")
 # every full-stack scenario's keys beside its own: the controller's view, the robot as it is, the ablations
-STACK_KEYS = (ESTIMATOR_KEY, NAN_KEY, *PLANT_KEYS, FRICTION_COMP_KEY, PLAN_MU_KEY, GOVERNOR_KEY, ROLL_TERM_KEY)
+STACK_KEYS = (ESTIMATOR_KEY, NAN_KEY, *PLANT_KEYS, FRICTION_COMP_KEY, PLAN_MU_KEY, MPC_BESIDE_KEY, GOVERNOR_KEY,
+              ROLL_TERM_KEY)
 
 
 def walking_setup(params: dict, seed: int, *, terrain: Terrain | None = None, walker: dict | None = None,
@@ -80,7 +83,8 @@ def walking_setup(params: dict, seed: int, *, terrain: Terrain | None = None, wa
         plant.thrusters.fail(*fail)
     weight = robot.mass * GRAVITY
     gait = {} if thrusters else presets.LEGS_ONLY_GAIT
-    ablation = {"roll_term": 1.0 if params.get("roll_term", True) else 0.0}
+    ablation = {"roll_term": 1.0 if params.get("roll_term", True) else 0.0,
+                "mpc_beside": bool(params.get("mpc_beside", False))}
     walker_config = WalkerConfig(start_time=presets.START_TIME, gravity=planner_gravity, relief_thrust=relief_thrust,
                                  max_collective_fraction=thrust_share if thrusters else 0.0,
                                  **{**ablation, **gait, **(walker or {})})

@@ -87,44 +87,49 @@ def run_setup(setup: ScenarioSetup, scenario: str, params: dict, duration: float
     violations = 0
     fall_time = None
     wall_start = time.perf_counter()
-    for k in range(steps):
-        t0 = time.perf_counter()
-        command = controller(measurement)
-        tick_us = (time.perf_counter() - t0) * 1e6
-        violations += command_violations(command, setup, previous)
-        command = _sanitize(command, previous)
-        previous = command
-        measurement = plant.step(command)
-        if setup.monitor is not None:
-            setup.monitor(plant)
-        internals = getattr(controller, "log", {}) or {}
-        com, _ = plant.center_of_mass()
-        rpy = plant.true_rpy()
-        other = plant.other_body_on_ground()
-        log.append(
-            t=measurement.t, q=measurement.q, v=measurement.v, com=com,
-            foot_pos=plant.foot_positions(),
-            foot_force=[measurement.foot_forces["left"], measurement.foot_forces["right"]],
-            other_contact=float(other),
-            thrust=measurement.thrust, thrust_cmd=command.thrust, gimbal_cmd=getattr(command, "gimbal", (np.nan, np.nan)),
-            joint_cmd=command.joint_position if plant.config.drive_mode == "position" else command.joint_torque,
-            joint_q=plant.actuated_positions(), joint_torque=plant.joint_torques(), joint_vel=plant.joint_velocities(),
-            imu_rpy=measurement.imu_rpy, imu_true_rpy=rpy,
-            pitch_f=internals.get("pitch", np.nan), roll_f=internals.get("roll", np.nan),
-            capture=[internals.get("capture_x", np.nan), internals.get("capture_y", np.nan)],
-            tick_us=tick_us, **controller_row(internals),
-        )
-        estimate = getattr(controller, "estimate", None)
-        if estimate is not None:  # what the controller took the base to be at the measurement's time (before this step)
-            log.append(estimate_t=estimate[0], estimate_q=estimate[1], estimate_v=estimate[2])
-        if fall_time is None and fallen(measurement.q[:3], rpy, other, setup.nominal_height, plant.config.terrain.height):
-            fall_time = measurement.t
-        if fall_time is not None and measurement.t > fall_time + STOP_AFTER_FALL_S:
-            break
-        if observer is not None:
-            observer(measurement, plant)
-        if progress is not None and k % 100 == 0:
-            progress(k / steps)
+    try:
+        for k in range(steps):
+            t0 = time.perf_counter()
+            command = controller(measurement)
+            tick_us = (time.perf_counter() - t0) * 1e6
+            violations += command_violations(command, setup, previous)
+            command = _sanitize(command, previous)
+            previous = command
+            measurement = plant.step(command)
+            if setup.monitor is not None:
+                setup.monitor(plant)
+            internals = getattr(controller, "log", {}) or {}
+            com, _ = plant.center_of_mass()
+            rpy = plant.true_rpy()
+            other = plant.other_body_on_ground()
+            log.append(
+                t=measurement.t, q=measurement.q, v=measurement.v, com=com,
+                foot_pos=plant.foot_positions(),
+                foot_force=[measurement.foot_forces["left"], measurement.foot_forces["right"]],
+                other_contact=float(other),
+                thrust=measurement.thrust, thrust_cmd=command.thrust, gimbal_cmd=getattr(command, "gimbal", (np.nan, np.nan)),
+                joint_cmd=command.joint_position if plant.config.drive_mode == "position" else command.joint_torque,
+                joint_q=plant.actuated_positions(), joint_torque=plant.joint_torques(), joint_vel=plant.joint_velocities(),
+                imu_rpy=measurement.imu_rpy, imu_true_rpy=rpy,
+                pitch_f=internals.get("pitch", np.nan), roll_f=internals.get("roll", np.nan),
+                capture=[internals.get("capture_x", np.nan), internals.get("capture_y", np.nan)],
+                tick_us=tick_us, **controller_row(internals),
+            )
+            estimate = getattr(controller, "estimate", None)
+            if estimate is not None:  # what the controller took the base to be at the measurement's time (before this step)
+                log.append(estimate_t=estimate[0], estimate_q=estimate[1], estimate_v=estimate[2])
+            if fall_time is None and fallen(measurement.q[:3], rpy, other, setup.nominal_height, plant.config.terrain.height):
+                fall_time = measurement.t
+            if fall_time is not None and measurement.t > fall_time + STOP_AFTER_FALL_S:
+                break
+            if observer is not None:
+                observer(measurement, plant)
+            if progress is not None and k % 100 == 0:
+                progress(k / steps)
+    finally:  # what the controller started (an MPC process) ends with the run
+        close = getattr(controller, "close", None)
+        if close is not None:
+            close()
     wall = time.perf_counter() - wall_start
     if progress is not None:
         progress(1.0)
