@@ -30,6 +30,17 @@ class Contact:
     active: bool = True
     ramp_time: float = 0.0
     _progress: float = 1.0  # s of builds since it was switched on, over ramp_time (1 once ramped in)
+    revision: int = 0  # counts the changes of what the compiled rows hold (the friction)
+
+    def __setattr__(self, name, value):
+        object.__setattr__(self, name, value)
+        if name == "friction":
+            object.__setattr__(self, "revision", getattr(self, "revision", 0) + 1)
+
+    @property
+    def settled(self) -> bool:
+        """Active and ramped in: its weight is 1."""
+        return self.active and self._progress >= 1.0
 
     def __post_init__(self):
         if self.side not in ("left", "right"):

@@ -449,13 +449,16 @@ class WbcBuilder:
         return np.array([th.lag_factor(self.config.dt) for th in self.thrusters])
 
     def _thrusters_and_contacts(self) -> tuple:
-        """The thrusters' and contacts' numbers the compiled builder holds (a change sets it up again)."""
-        return (tuple((th.max_thrust, th.time_constant) for th in self.thrusters),
-                tuple(self.contacts[side].friction for side in SIDES))
+        """The revisions of what the compiled builder holds of the thrusters and contacts (a change sets it up again)."""
+        (t0, t1), c = self.thrusters, self.contacts
+        return t0.revision, t1.revision, c["left"].revision, c["right"].revision
 
     def _contact_weights(self, refs: References) -> References:
         """``refs`` with each contact's own weight (its active flag and ramp) on the planner's (a copy if any
         differs from 1)."""
+        left, right = self.contacts["left"], self.contacts["right"]
+        if left.settled and right.settled:
+            return refs
         dt = self.config.dt
         weights = {side: contact.weight(dt) for side, contact in self.contacts.items()}
         if all(w == 1.0 for w in weights.values()):

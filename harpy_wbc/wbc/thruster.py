@@ -35,6 +35,12 @@ class Thruster:
     gimbal_range: float
     gimbal_rate: float
     enabled: bool = True
+    revision: int = 0  # counts the changes of what the compiled rows hold (max_thrust, time_constant)
+
+    def __setattr__(self, name, value):
+        object.__setattr__(self, name, value)
+        if name in ("max_thrust", "time_constant"):
+            object.__setattr__(self, "revision", getattr(self, "revision", 0) + 1)
 
     def __post_init__(self):
         for name in ("max_thrust", "time_constant", "gimbal_range", "gimbal_rate"):
