@@ -75,3 +75,24 @@ def test_the_lips_roll_torque_has_mujocos_sign(sideways_push):
     pendulum, roll, _ = np.linalg.lstsq(regressors, f_y * height, rcond=None)[0]
     assert pendulum > 0.3
     assert roll < -0.15
+
+
+def test_the_takeoff_impulses_share_the_weight_in_proportion_to_the_forces():
+    """0.1 s of 40 N from the feet and 20 N from the fans on a 4 kg body (weight 39.24 N), then a coast: the
+    net upward impulse is (60 - 39.24) x 0.1 = 2.076 N s, two thirds of it the legs' (their share of the force)."""
+    from harpy_wbc.scenarios.locomotion import takeoff_impulses
+
+    dt, mass = 0.002, 4.0
+    t = np.arange(0.0, 0.3, dt)
+    pushing = t < 0.1
+    accel = np.where(pushing, 60.0 / mass - 9.81, -9.81)
+    velocity = np.cumsum(accel) * dt
+    log = SimpleNamespace(t=t, com=np.column_stack([np.zeros((len(t), 2)), 0.5 + np.cumsum(velocity) * dt]),
+                          foot_force=np.zeros((len(t), 2, 3)), thrust=np.where(pushing[:, None], 10.0, 0.0) * np.ones((1, 2)),
+                          q=np.tile(np.array([0, 0, 0.5, 0, 0, 0, 1.0]), (len(t), 1)), gimbal_cmd=np.zeros((len(t), 2)))
+    log.foot_force[pushing, :, 2] = 20.0
+    out = takeoff_impulses(log, 0.0, mass)
+    net = (60.0 - mass * 9.81) * 0.1
+    assert out["takeoff_leg_impulse_ns"] == pytest.approx(net * 40.0 / 60.0, rel=0.03)
+    assert out["takeoff_thrust_impulse_ns"] == pytest.approx(net * 20.0 / 60.0, rel=0.03)
+    assert out["takeoff_leg_share"] == pytest.approx(2.0 / 3.0, abs=0.01)

@@ -712,6 +712,8 @@ def test_jump_clears_a_half_metre_box_lands_and_walks_on():
     assert m["limit_violations"] == 0
     assert m["cleared"] and m["landing_time_s"] is not None, m
     assert m["walking_after_landing"] and not m["fell"] and m["success"], m
+    assert m["landed_beyond_box"] and m["steps_after_landing"] >= 2, m
+    assert m["takeoff_leg_impulse_ns"] > 0 and m["takeoff_thrust_impulse_ns"] > 0, m
 
 
 def test_slope_of_ten_degrees_is_climbed_two_metres():
