@@ -707,13 +707,16 @@ def test_a_robot_touching_a_box_is_seen_from_the_contacts():
         assert plant.robot_touches("obstacle") is touching
 
 
-def test_jump_clears_a_half_metre_box_lands_and_walks_on():
-    m = scenarios.run("jump", {"obstacle_height_m": 0.5}).metrics
+def test_jump_clears_a_box_pushing_off_with_the_legs_lands_past_it_and_walks_on():
+    """Over a 0.6 m box: the legs give at least 30 % of the take-off's impulse beyond the weight (0.53 measured;
+    the fans lifting off alone, crouch_m=0, 0.26)."""
+    m = scenarios.run("jump", {"obstacle_height_m": 0.6}).metrics
     assert m["limit_violations"] == 0
     assert m["cleared"] and m["landing_time_s"] is not None, m
     assert m["walking_after_landing"] and not m["fell"] and m["success"], m
     assert m["landed_beyond_box"] and m["steps_after_landing"] >= 2, m
     assert m["takeoff_leg_impulse_ns"] > 0 and m["takeoff_thrust_impulse_ns"] > 0, m
+    assert m["takeoff_leg_share"] >= 0.3, m
 
 
 def test_slope_of_ten_degrees_is_climbed_two_metres():

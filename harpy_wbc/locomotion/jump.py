@@ -1,15 +1,19 @@
-r"""A thruster-assisted jump over an obstacle, inside the walk: spin-up, flight, landing, walk on.
+r"""A thruster-assisted jump over an obstacle, inside the walk: spin-up and crouch, push, flight, landing, walk on.
 
 :class:`JumpWalker` walks like :class:`~harpy_wbc.locomotion.walker.Walker` until its CoM, in double
 support with both feet down, passes ``takeoff_x``; then:
 
-* **Spin-up** (at most ``spinup_time``): both feet stay down and the CoM is held while the fans' thrust
-  reference ramps to ``lift_off_ratio`` times the weight; the legs unload as the fans take over. The
-  fans' 0.1 s lag is why this is a phase of its own: asking the legs and the lagging fans for a fast
-  rise at once gives one tick of push and no rise.
-* **Flight** (``flight_time``), once the fans carry the weight: the feet's contacts are released and
-  the CoM follows Bezier curves, height :math:`[z_0, z_0, z_0 + H \times 4, z_0, z_0]` (7th order, a flat
-  top at :math:`\tfrac{7}{8} H` above the start, zero vertical velocity and acceleration at both ends)
+* **Spin-up** (at most ``spinup_time``): both feet stay down while the fans' thrust reference ramps up and the
+  CoM is lowered by ``crouch_depth``. The fans' 0.1 s lag is why this is a phase of its own: asking the legs and
+  the lagging fans for a fast rise at once gives one tick of push and no rise.
+* **Push** (``push_time``, with a crouch): the fans at ``push_thrust_ratio`` of the weight, the legs carry the
+  rest and extend, the CoM rising on a quintic from the crouch to ``push_height`` above where it started, at rest
+  at the start and at full speed at the end; the flight begins when it ends or when both feet are off. Without a
+  crouch the feet are released once the fans make ``lift_off_ratio`` times the weight (the fans lift off alone).
+* **Flight** (``flight_time``): the feet's contacts are released and the CoM follows Bezier curves, height
+  :math:`[z_0, z_0 + v_{z0} T / 7, z_0 + H \times 4, z_s, z_s]` (7th order, a flat top at about :math:`\tfrac{7}{8} H`
+  above the take-off, leaving at the push's vertical speed :math:`v_{z0}` and landing at the starting height
+  :math:`z_s` at rest)
   and, quintic, forward :math:`[x_0, x_0 + v_0 T/5, x_0 + 2 v_0 T/5, x_1 - 2 v_0 T/5, x_1 - v_0 T/5, x_1]` (the walking
   speed :math:`v_0` at both ends, ``flight_distance`` in all). The body is pitched so that its thrust
   points along the wanted acceleration, :math:`\theta = \operatorname{atan}(\ddot x / (g + \ddot z))`
@@ -60,8 +64,12 @@ class JumpConfig:
     tuck_depth: float = 0.25  # m: the feet below the CoM at mid-flight
     tuck_back: float = 0.2  # m: the feet behind the CoM at mid-flight (see the module doc)
     spinup_time: float = 0.6  # s, at most
-    lift_off_ratio: float = 1.05  # the fans' thrust / weight at which the feet are released
+    lift_off_ratio: float = 1.05  # the fans' thrust / weight at which the feet are released (or the push begins)
     flight_time: float = 2.4  # s
+    crouch_depth: float = 0.0  # m: the CoM lowered during the spin-up, then pushed up by the legs (0: no push)
+    push_height: float = 0.0  # m: ... up to this above where it started, over push_time
+    push_time: float = 0.15  # s
+    push_thrust_ratio: float = 0.6  # the fans' thrust / weight during the push (the legs carry the rest)
 
 
 class JumpWalker(Walker):
@@ -88,16 +96,49 @@ class JumpWalker(Walker):
         self.phase = "spinup"
         self.jumped = True
 
+    def _start_push(self, t: float, state: RobotState) -> None:
+        """The legs extend from the crouch: a quintic CoM rise (zero velocity and acceleration at its start) to
+        ``push_height`` above the stand, over ``push_time``, ending at its peak speed."""
+        j = self.jump
+        self._push_start, self._push_from = t, float(state.com[2])
+        top = float(self._hold[2]) + j.push_height
+        # a quintic [z0, z0, z0, top - 2d, top - d, top]: at rest at its start (no velocity, no acceleration), no
+        # acceleration at its end, where it leaves at 5 d / T (d = 0.4 of the rise keeps it monotone)
+        d = 0.4 * max(top - self._push_from, 0.0)
+        self._push_curve = BezierCurve(np.array([[self._push_from]] * 3 + [[top - 2 * d], [top - d], [top]]), j.push_time)
+        self.phase = "push"
+
+    def _push_refs(self, t: float, state: RobotState) -> References:
+        j = self.jump
+        tau = t - self._push_start
+        if tau >= j.push_time or self.foot_clearance(state, "left") > 0.01 and self.foot_clearance(state, "right") > 0.01:
+            self._start_flight(t, state)
+            return self._flight_refs(t, state)
+        curve = self._push_curve
+        z, vz, az = (float(curve.at_time(tau)[0]), float(curve.derivative().at_time(tau)[0]),
+                     float(curve.derivative().derivative().at_time(tau)[0]))
+        weight = self.robot.mass * GRAVITY
+        fans = 0.5 * j.push_thrust_ratio * weight
+        refs = References(com=np.array([self._hold[0], self._hold[1], z]), com_velocity=np.array([0.0, 0.0, vz]),
+                          com_acceleration=np.array([0.0, 0.0, az]), base_rotation=self.base_rotation,
+                          posture=self.posture, contact={s: 1.0 for s in SIDES}, max_thrust_fraction=3.0,
+                          thrust_effort=0.01, thrust_ref=np.array([[0.0, fans], [0.0, fans]]))
+        self.log = {"phase": 3.5}
+        return refs
+
     def _start_flight(self, t: float, state: RobotState) -> None:
         j = self.jump
         c0 = state.com.copy()
         v0 = max(float(state.com_velocity[0]), 0.0)
         T = j.flight_time
         apex = j.obstacle_top + j.clearance + j.tuck_depth + self.foot_radius  # CoM height that clears
+        z_land = float(self._hold[2])  # the height the jump started at
+        vz0 = max(float(state.com_velocity[2]), 0.0) if j.crouch_depth > 0 else 0.0  # the legs' push carried on
         H = max(apex - c0[2], 0.05) / 0.875
         x1 = c0[0] + j.flight_distance
-        # a flat-topped 7th-order height curve: the descent waits for the forward motion, which lags
-        z = BezierCurve(np.array([[c0[2]], [c0[2]]] + [[c0[2] + H]] * 4 + [[c0[2]], [c0[2]]]), T)
+        # a flat-topped 7th-order height curve: the descent waits for the forward motion, which lags; it leaves with the
+        # take-off's vertical speed (``7 (P1 - P0) / T``) and lands at the height the jump started at
+        z = BezierCurve(np.array([[c0[2]], [c0[2] + vz0 * T / 7]] + [[c0[2] + H]] * 4 + [[z_land], [z_land]]), T)
         x = BezierCurve(np.array([[c0[0]], [c0[0] + v0 * T / 5], [c0[0] + 2 * v0 * T / 5], [x1 - 2 * v0 * T / 5],
                                   [x1 - v0 * T / 5], [x1]]), T)
         self._curves = (x, x.derivative(), x.derivative().derivative(), z, z.derivative(), z.derivative().derivative())
@@ -113,10 +154,20 @@ class JumpWalker(Walker):
         target = 0.5 * j.lift_off_ratio * weight
         ramp = (1.0 - u) * self._thrust0 + u * target
         thrust = float(np.sum(getattr(state, "thrust", np.zeros(2))))
-        if thrust >= 0.95 * j.lift_off_ratio * weight or t - self.takeoff_time >= j.spinup_time:
+        pushing = j.crouch_depth > 0
+        if (not pushing and thrust >= 0.95 * j.lift_off_ratio * weight) or t - self.takeoff_time >= j.spinup_time \
+                or (pushing and thrust >= 0.95 * j.push_thrust_ratio * weight and t - self.takeoff_time >= 0.7 * j.spinup_time):
+            if pushing:
+                self._start_push(t, state)
+                return self._push_refs(t, state)
             self._start_flight(t, state)
             return self._flight_refs(t, state)
-        refs = References(com=self._hold.copy(), base_rotation=self.base_rotation, posture=self.posture,
+        if pushing:  # crouch while the fans spin up to the push's share
+            target = 0.5 * j.push_thrust_ratio * weight
+            ramp = (1.0 - u) * self._thrust0 + u * target
+        hold = self._hold.copy()
+        hold[2] -= j.crouch_depth * _smoothstep(u)
+        refs = References(com=hold, base_rotation=self.base_rotation, posture=self.posture,
                           contact={s: 1.0 for s in SIDES}, max_thrust_fraction=3.0, thrust_effort=0.01,
                           thrust_ref=np.array([[0.0, ramp[0]], [0.0, ramp[1]]]))
         self.log = {"phase": 3.0}
@@ -173,6 +224,8 @@ class JumpWalker(Walker):
     def __call__(self, t: float, state: RobotState) -> References:
         if self.phase == "spinup":
             return self._spinup_refs(t, state)
+        if self.phase == "push":
+            return self._push_refs(t, state)
         if self.phase == "flight":
             return self._flight_refs(t, state)
         if (not self.jumped and self.phase == "double" and self.mpc is not None

@@ -492,7 +492,8 @@ def build_jump(params: dict, seed: int) -> ScenarioSetup:
     h, d = params["obstacle_height_m"], params["obstacle_depth_m"]
     box = Box(center=(BOX_FRONT_X + d / 2, 0.0, h / 2), size=(d, 1.0, h), name="obstacle")
     jump = JumpConfig(takeoff_x=BOX_FRONT_X - 0.32, flight_distance=0.32 + d + 0.7, obstacle_top=h,
-                      flight_time=params["flight_time"])
+                      flight_time=params["flight_time"], crouch_depth=params["crouch_m"], push_height=params["push_height_m"],
+                      push_thrust_ratio=params["push_thrust_ratio"])
     touched = {"box": False}
 
     def monitor(plant) -> None:
@@ -530,11 +531,15 @@ def build_jump(params: dict, seed: int) -> ScenarioSetup:
 
 JUMP = Scenario(
     name="jump",
-    summary="walk up to a box, jump over it with legs and fans together, land, walk on",
+    summary="walk up to a box, crouch and push off with the legs, the fans lifting, land, walk on",
     keys=(
         Key("obstacle_height_m", 0.5, "the box's height (m)", 0.05, 1.5),
         Key("obstacle_depth_m", 0.2, "the box's depth along the walk (m)", 0.05, 1.0),
         Key("flight_time", 2.4, "time from lift-off to landing (s)", 0.6, 4.0),
+        Key("crouch_m", 0.06, "the legs crouch this far during the spin-up and push off (m; 0: the fans lift off alone)",
+            0.0, 0.12),
+        Key("push_height_m", 0.04, "with a crouch: the legs push the CoM this far above where it started (m)", 0.0, 0.08),
+        Key("push_thrust_ratio", 0.6, "with a crouch: the fans' share of the weight during the push", 0.0, 1.5),
         Key("speed", 0.3, "walking speed before and after (m/s)", 0.1, 1.0),
         *STACK_KEYS,
     ),
