@@ -23,7 +23,7 @@ KEEP = ("success", "fell", "fall_time_s", "mean_speed_mps", "distance_m", "max_f
         "thrust_energy_j", "joint_energy_j", "cost_of_transport", "realtime_factor", "limit_violations", "qp_failures", "recovered",
         "distance_along_slope_m", "effective_gravity_mps2", "gravity_error_fraction", "detected_after_s",
         "distance_after_failure_m", "cleared", "landing_peak_grf_n", "walking_after_landing", "max_friction_ratio",
-        "fan_push_deg", "estimator")
+        "fan_push_deg", "estimator", "landed_beyond_box", "steps_after_landing", "takeoff_leg_share", "constraint_violations")
 
 
 def _run(job):

@@ -236,7 +236,9 @@ def render(goals: dict, push: dict | None) -> str:
     for r in of("jump"):
         m = r["metrics"]
         rows.append([f"jump over {r['params']['obstacle_height_m']} m", _verdict(m),
-                     f"cleared {m['cleared']}, landing peak {m['landing_peak_grf_n']} N, walking after {m['walking_after_landing']}"])
+                     f"cleared {m['cleared']}, landed past it {m.get('landed_beyond_box')}, landing peak "
+                     f"{m['landing_peak_grf_n']} N, {m.get('steps_after_landing')} steps after, the legs' share of the "
+                     f"take-off {m.get('takeoff_leg_share')}"])
     out += ["## Lunar, fan failure, jump", "", _table(["run", "success", "figures"], rows), ""]
     campaign = ROOT / "out" / "campaign_pushes"
     if (campaign / "runs").is_dir():
