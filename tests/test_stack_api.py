@@ -200,3 +200,31 @@ def test_a_thrusters_lag_and_flag_are_read_each_build(robot):
     builder.thrusters[0].enabled = False
     sol = WbcSolver().solve(builder.build(state, refs))
     assert sol.ok and np.allclose(sol.thrust[0], 0.0)
+
+
+def test_a_normal_force_margin_moves_the_pyramids_apex(robot):
+    """On 20 deg ground (tangential 0.36 of the normal force to hold the weight) with mu 0.7 (0.45 per axis): the
+    pyramid does not bind without a margin; with 5 N it binds, at mu_eff (f_n - 5 N)."""
+    import math
+
+    import pinocchio as pin
+
+    from harpy_wbc.wbc.problem import inscribed_friction
+
+    state = RobotState(robot).update(robot.q_neutral, np.zeros(robot.model.nv))
+    tilt = pin.exp3(np.array([0.0, math.radians(20.0), 0.0]))
+    refs = References(com=state.com.copy(), posture=robot.q_neutral, contact_rotation={"left": tilt, "right": tilt})
+    tangential = {}
+    for margin in (0.0, 5.0):
+        builder = WbcBuilder(robot, WbcConfig(use_thrusters=False, friction_normal_margin=margin))
+        sol = WbcSolver().solve(builder.build(state, refs))
+        assert sol.ok, sol.diagnosis
+        local = sol.forces @ tilt  # rows: feet, in their contact frames
+        mu = inscribed_friction(robot.params.contact.friction, builder.config.friction_margin)
+        tangential[margin] = np.max(np.abs(local[:, :2]), axis=1)
+        assert np.all(tangential[margin] <= mu * (local[:, 2] - margin) + 1e-6)
+        if margin > 0:
+            np.testing.assert_allclose(tangential[margin], mu * (local[:, 2] - margin), rtol=1e-3)
+    assert np.all(tangential[5.0] < tangential[0.0])
+    with pytest.raises(ParameterError, match="friction_normal_margin"):
+        WbcConfig(friction_normal_margin=-1.0)

@@ -152,6 +152,7 @@ struct Config {
   // per thruster (left, right): the largest thrust (N) and the one-tick lag factor; per contact: the pyramid's mu
   std::array<double, 2> t_max{0.0, 0.0}, beta{0.0, 0.0}, mu_eff{0.0, 0.0};
   double dt = 0.002, gimbal_hold_slew = 0, min_normal_force = 0, max_normal_force = 0, joint_limit_horizon = 0.02;
+  double friction_normal_margin = 0.0;  // N: the pyramid's apex moved up, |f_t| <= mu (f_n - margin), ramped with alpha
   double min_collective_thrust = 0.0, torso_yaw_share = 1.0;
   bool use_thrusters = true;
   double com_kp = 0, com_kd = 0, torso_kp = 0, torso_kd = 0, swing_kp = 0, swing_kd = 0, posture_kp = 0,
@@ -396,7 +397,7 @@ struct Builder {
         G.block(fr + 2, fs, 1, 3) = (t2 - mu * nrm).transpose();
         G.block(fr + 3, fs, 1, 3) = (-t2 - mu * nrm).transpose();
         G.block(fr + 4, fs, 1, 3) = nrm.transpose();
-        for (int k = 0; k < 4; ++k) { glo[fr + k] = -BIG; gup[fr + k] = 0.0; }
+        for (int k = 0; k < 4; ++k) { glo[fr + k] = -BIG; gup[fr + k] = -mu * c.friction_normal_margin * alpha; }
         glo[fr + 4] = alpha * c.min_normal_force;
         gup[fr + 4] = alpha * c.max_normal_force;
       } else {
@@ -630,7 +631,7 @@ PYBIND11_MODULE(_wbc_tick, m) {
 #define FIELD(name) .def_readwrite(#name, &Config::name)
       FIELD(act_v) FIELD(act_q) FIELD(spring_v) FIELD(spring_q) FIELD(dyn_order) FIELD(tau_max) FIELD(q_lower)
       FIELD(q_upper) FIELD(v_max) FIELD(chord_cos) FIELD(damping) FIELD(k_s) FIELD(c_s) FIELD(f0) FIELD(t_max)
-      FIELD(gimbal) FIELD(beta) FIELD(mu_eff) FIELD(mass) FIELD(gravity) FIELD(dt) FIELD(gimbal_hold_slew) FIELD(min_normal_force) FIELD(max_normal_force)
+      FIELD(gimbal) FIELD(beta) FIELD(mu_eff) FIELD(mass) FIELD(gravity) FIELD(dt) FIELD(gimbal_hold_slew) FIELD(friction_normal_margin) FIELD(min_normal_force) FIELD(max_normal_force)
       FIELD(joint_limit_horizon) FIELD(min_collective_thrust) FIELD(torso_yaw_share) FIELD(use_thrusters) FIELD(com_kp)
       FIELD(com_kd) FIELD(torso_kp) FIELD(torso_kd) FIELD(swing_kp) FIELD(swing_kd) FIELD(posture_kp) FIELD(posture_kd)
       FIELD(angular_momentum_kd) FIELD(contact_kv) FIELD(spring_kd) FIELD(spring_load_kp)

@@ -13,7 +13,8 @@ drive damping :math:`-b \dot q`). The 6 floating-base rows and the 2 spring rows
 actuated rows give :math:`\tau(x)`.
 
 **Constraints.** Friction pyramid inscribed in the cone with a margin,
-:math:`|f_{t1}|, |f_{t2}| \le \mu (1 - m) / \sqrt 2\, f_n`, in the contact frame; normal force between
+:math:`|f_{t1}|, |f_{t2}| \le \mu (1 - m) / \sqrt 2\, (f_n - \alpha \delta)`, in the contact frame (``delta``,
+``friction_normal_margin``, 0 by default: the realised normal force falls short of the plan by a few newtons); normal force between
 :math:`\alpha f_{min}` and :math:`\alpha f_{max}` where :math:`\alpha \in [0, 1]` ramps a contact in and out
 (a foot off the ground has :math:`f = 0`); :math:`|\tau(x)| \le \tau_{max}`; thrust inside the gimbal cone
 :math:`|t_x| \le \tan\gamma\, t_z`, its magnitude below the fan's reachable maximum (chords of the circle,
@@ -168,6 +169,7 @@ class WbcConfig:
     spring_load_kp: float = 2500.0  # 1/s^2: the ``spring_load`` task's stiffness on the spring's compression error
     spring_load_kd: float = 70.0  # 1/s: ... and its damping (about 8 Hz, critically damped)
     friction_margin: float = 0.1
+    friction_normal_margin: float = 0.0  # N: the pyramid's apex moved up, |f_t| <= mu (f_n - margin) (a light foot slides)
     min_normal_force: float = 2.0
     max_normal_force: float = 200.0
     torque_margin: float = 0.0
@@ -187,6 +189,9 @@ class WbcConfig:
             raise ParameterError(f"torso_yaw_share must be in [0, 1], got {self.torso_yaw_share!r}")
         if not 0.0 <= self.friction_margin < 1.0:
             raise ParameterError(f"friction_margin must be in [0, 1), got {self.friction_margin!r}")
+        if not (is_nonnegative_number(self.friction_normal_margin) and self.friction_normal_margin < self.max_normal_force):
+            raise ParameterError(f"friction_normal_margin must be a force in [0, max_normal_force) N, got "
+                                 f"{self.friction_normal_margin!r}")
         if not (math.isfinite(self.gimbal_hold_slew) and self.gimbal_hold_slew >= 0.0):
             raise ParameterError(f"gimbal_hold_slew must be >= 0 N/s, got {self.gimbal_hold_slew!r}")
         if not 0.0 <= self.torque_margin < 1.0:
@@ -416,7 +421,7 @@ class WbcBuilder:
         c.t_max, c.beta = [th.max_thrust for th in self.thrusters], self.beta.tolist()
         c.mu_eff = [inscribed_friction(self.contacts[side].friction, cfg.friction_margin) for side in SIDES]
         c.gimbal, c.mass, c.gravity = float(self.gimbal), self.mass, GRAVITY
-        for name in ("dt", "gimbal_hold_slew", "min_normal_force", "max_normal_force", "joint_limit_horizon", "min_collective_thrust",
+        for name in ("dt", "gimbal_hold_slew", "friction_normal_margin", "min_normal_force", "max_normal_force", "joint_limit_horizon", "min_collective_thrust",
                      "use_thrusters", "torso_yaw_share", "com_kp", "com_kd", "torso_kp", "torso_kd", "swing_kp", "swing_kd", "posture_kp",
                      "posture_kd", "angular_momentum_kd", "contact_kv", "spring_kd", "spring_load_kp", "spring_load_kd"):
             setattr(c, name, getattr(cfg, name))
