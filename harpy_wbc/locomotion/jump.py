@@ -105,18 +105,17 @@ class JumpWalker(Walker):
         # a quintic [z0, z0, z0, top - 2d, top - d, top]: at rest at its start (no velocity, no acceleration), no
         # acceleration at its end, where it leaves at 5 d / T (d = 0.4 of the rise keeps it monotone)
         d = 0.4 * max(top - self._push_from, 0.0)
-        self._push_curve = BezierCurve(np.array([[self._push_from]] * 3 + [[top - 2 * d], [top - d], [top]]), j.push_time)
+        z = BezierCurve(np.array([[self._push_from]] * 3 + [[top - 2 * d], [top - d], [top]]), j.push_time)
+        self._push_curves = (z, z.derivative(), z.derivative().derivative())
         self.phase = "push"
 
     def _push_refs(self, t: float, state: RobotState) -> References:
         j = self.jump
         tau = t - self._push_start
-        if tau >= j.push_time or self.foot_clearance(state, "left") > 0.01 and self.foot_clearance(state, "right") > 0.01:
+        if tau >= j.push_time or (self.foot_clearance(state, "left") > 0.01 and self.foot_clearance(state, "right") > 0.01):
             self._start_flight(t, state)
             return self._flight_refs(t, state)
-        curve = self._push_curve
-        z, vz, az = (float(curve.at_time(tau)[0]), float(curve.derivative().at_time(tau)[0]),
-                     float(curve.derivative().derivative().at_time(tau)[0]))
+        z, vz, az = (float(curve.at_time(tau)[0]) for curve in self._push_curves)
         weight = self.robot.mass * GRAVITY
         fans = 0.5 * j.push_thrust_ratio * weight
         refs = References(com=np.array([self._hold[0], self._hold[1], z]), com_velocity=np.array([0.0, 0.0, vz]),
@@ -151,8 +150,6 @@ class JumpWalker(Walker):
         j = self.jump
         weight = self.robot.mass * GRAVITY
         u = min((t - self.takeoff_time) / (0.7 * j.spinup_time), 1.0)
-        target = 0.5 * j.lift_off_ratio * weight
-        ramp = (1.0 - u) * self._thrust0 + u * target
         thrust = float(np.sum(getattr(state, "thrust", np.zeros(2))))
         pushing = j.crouch_depth > 0
         if (not pushing and thrust >= 0.95 * j.lift_off_ratio * weight) or t - self.takeoff_time >= j.spinup_time \
@@ -162,9 +159,9 @@ class JumpWalker(Walker):
                 return self._push_refs(t, state)
             self._start_flight(t, state)
             return self._flight_refs(t, state)
-        if pushing:  # crouch while the fans spin up to the push's share
-            target = 0.5 * j.push_thrust_ratio * weight
-            ramp = (1.0 - u) * self._thrust0 + u * target
+        # the fans spin up toward their share of the weight: the push's (crouching meanwhile), or the lift-off's
+        target = 0.5 * (j.push_thrust_ratio if pushing else j.lift_off_ratio) * weight
+        ramp = (1.0 - u) * self._thrust0 + u * target
         hold = self._hold.copy()
         hold[2] -= j.crouch_depth * _smoothstep(u)
         refs = References(com=hold, base_rotation=self.base_rotation, posture=self.posture,

@@ -181,7 +181,7 @@ def compute_metrics(log, setup, params: dict, scenario: str, seed: int, wall_tim
         "cost_of_transport": round((e_thrust + e_joint) / (weight * distance), 3) if distance > 0.05 else None,
         "max_friction_ratio": round(friction_ratio, 4),
         "max_foot_slip_m": round(foot_slip(log), 4),
-        "max_foot_sliding_m": round(foot_sliding(log, robot, getattr(setup.plant.config, "terrain", None)), 4),
+        "max_foot_sliding_m": round(foot_sliding(log, robot, terrain), 4),
         "limit_violations": int(violations),
         "constraint_violations": violated,
         "friction_edge_ticks": at_edge,

@@ -69,5 +69,5 @@ class Contact:
         if self._progress >= 1.0:
             return 1.0
         weight = self._progress
-        self._progress = min(1.0, self._progress + dt / self.ramp_time)
+        self._progress = min(1.0, self._progress + dt / self.ramp_time) if self.ramp_time > 0 else 1.0
         return weight

@@ -342,8 +342,7 @@ class WbcBuilder:
         self.thrusters = [Thruster(side, frame, th.max_thrust, th.time_constant, th.gimbal_range, th.gimbal_rate)
                           for side, frame in zip(SIDES, THRUSTER_FRAMES)]
         self.contacts = {side: Contact(side, p.contact.friction) for side in SIDES}
-        self._data_key = None  # the thrusters' and contacts' numbers the compiled builder was set up with
-        self.t_max = th.max_thrust
+        self._data_key = None  # the thrusters' and contacts' revisions the compiled builder was set up with
         self.gimbal = th.gimbal_range if self.config.use_gimbal else 0.0
         self.gimbal_step = th.gimbal_rate * self.config.dt  # rad: how far a gimbal turns in one tick
         self._tan_gimbal = math.tan(self.gimbal)
@@ -466,8 +465,6 @@ class WbcBuilder:
             return refs
         dt = self.config.dt
         weights = {side: contact.weight(dt) for side, contact in self.contacts.items()}
-        if all(w == 1.0 for w in weights.values()):
-            return refs
         contact = {side: refs.contact.get(side, 0.0) * weights[side] for side in SIDES}
         return dataclasses.replace(refs, contact={side: w for side, w in contact.items() if w > 0.0})
 

@@ -51,22 +51,28 @@ def native_state_prototype(robot: HarpyModel):
         ParameterError: the Python model was changed after loading, so the URDF's compiled model is not it.
     """
     cached = getattr(robot, "_native_prototype", None)
+    if isinstance(cached, ParameterError):  # checked once per robot: the URDF is not parsed again
+        raise ParameterError(*cached.args)
     if cached is not None:
         return cached
     module = native_tick.load(required=True)
     proto = module.State(str(robot.urdf_path), robot.model.armature.copy(), list(FOOT_FRAMES), list(THRUSTER_FRAMES),
                          BASE_FRAME, robot.params.geometry.foot_radius)
+    problem = None
     if (proto.nq, proto.nv) != (robot.model.nq, robot.model.nv):
-        raise ParameterError("the compiled model's dimensions differ from the Python model's")
-    q = robot.q_neutral.copy()
-    q[7:] += 0.05
-    v = np.linspace(-0.3, 0.3, robot.model.nv)
-    reference = RobotState(robot, native=False).update(q, v)
-    proto.update(q, v)
-    if not (np.allclose(proto.M, reference.M, atol=1e-9) and np.allclose(proto.h, reference.h, atol=1e-9)):
-        raise ParameterError("the Python model was changed after loading (its mass matrix differs from the URDF's); "
-                             "the whole-body QP's compiled rows use the URDF's model")
-    robot._native_prototype = proto
+        problem = ParameterError("the compiled model's dimensions differ from the Python model's")
+    else:
+        q = robot.q_neutral.copy()
+        q[7:] += 0.05
+        v = np.linspace(-0.3, 0.3, robot.model.nv)
+        reference = RobotState(robot, native=False).update(q, v)
+        proto.update(q, v)
+        if not (np.allclose(proto.M, reference.M, atol=1e-9) and np.allclose(proto.h, reference.h, atol=1e-9)):
+            problem = ParameterError("the Python model was changed after loading (its mass matrix differs from the "
+                                     "URDF's); the whole-body QP's compiled rows use the URDF's model")
+    robot._native_prototype = problem or proto
+    if problem is not None:
+        raise problem
     return proto
 
 
