@@ -80,7 +80,7 @@ def test_the_lips_roll_torque_has_mujocos_sign(sideways_push):
 def test_the_takeoff_impulses_share_the_weight_in_proportion_to_the_forces():
     """0.1 s of 40 N from the feet and 20 N from the fans on a 4 kg body (weight 39.24 N), then a coast: the
     net upward impulse is (60 - 39.24) x 0.1 = 2.076 N s, two thirds of it the legs' (their share of the force)."""
-    from harpy_wbc.scenarios.locomotion import takeoff_impulses
+    from harpy_wbc.metrics.jump import takeoff_impulses
 
     dt, mass = 0.002, 4.0
     t = np.arange(0.0, 0.3, dt)

@@ -52,6 +52,7 @@ from scipy.linalg.lapack import dpotrs as _potrs
 from harpy_wbc.errors import HarpyError, ParameterError
 from harpy_wbc.model.robot import FOOT_FRAMES, SPRING_JOINTS, HarpyModel
 from harpy_wbc.world.constants import GRAVITY, SIDES
+from harpy_wbc.world.frames import base_rotation
 
 if TYPE_CHECKING:
     from harpy_wbc.types import Measurement
@@ -60,11 +61,6 @@ _GRAVITY_WORLD = np.array([0.0, 0.0, -GRAVITY])  # m/s^2
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 _EYE3 = np.eye(3)
 _FREE_FOOT_VARIANCE = 1.0  # m^2: a foot in the air is this uncertain (1 m), and uncorrelated with the base
-
-
-def _base_rotation(q: np.ndarray) -> np.ndarray:
-    """The base's rotation matrix (world from base) of a configuration in Pinocchio's layout (quaternion x, y, z, w)."""
-    return pin.Quaternion(q[6], q[3], q[4], q[5]).normalized().toRotationMatrix()
 
 
 @dataclass
@@ -198,7 +194,7 @@ class BaseStateEstimator:
     def reset(self, q: np.ndarray, v: np.ndarray | None = None) -> None:
         """Start from the pose ``q`` (and velocity ``v``) in Pinocchio's layout: the world is where the robot starts."""
         q = np.asarray(q, dtype=float)
-        self.rotation = _base_rotation(q)
+        self.rotation = base_rotation(q)
         self.x[:] = 0.0
         self.x[0:3] = q[0:3]
         if v is not None:

@@ -6,11 +6,7 @@ import numpy as np
 import pinocchio as pin
 
 from harpy_wbc.log import SimLog
-
-
-def _base_rotation(q: np.ndarray) -> np.ndarray:
-    """The base's rotation matrix (world from base) of a configuration in Pinocchio's layout (quaternion x, y, z, w)."""
-    return pin.Quaternion(q[6], q[3], q[4], q[5]).normalized().toRotationMatrix()
+from harpy_wbc.world.frames import base_rotation
 
 
 def estimate_errors(log: SimLog) -> dict:
@@ -28,7 +24,7 @@ def estimate_errors(log: SimLog) -> dict:
     for j, k in rows:
         q, v = log.estimate_q[j], log.estimate_v[j]
         q_true, v_true = log.q[k], log.v[k]
-        R, R_est = _base_rotation(q_true), _base_rotation(q)
+        R, R_est = base_rotation(q_true), base_rotation(q)
         t.append(log.t[k])
         dp.append(q[0:3] - q_true[0:3])
         vt.append(R @ v_true[0:3])
