@@ -31,7 +31,7 @@ endif()
 
 include(cmake/daqp.cmake)
 
-pybind11_add_module(_wbc_tick MODULE NO_EXTRAS harpy_wbc/native/wbc_tick.cpp)
+pybind11_add_module(_wbc_tick MODULE NO_EXTRAS harpy_wbc/native/wbc_tick.cpp harpy_wbc/native/measurement_check.cpp)
 target_include_directories(_wbc_tick PRIVATE "${CMEEL_PREFIX}/include" "${CMEEL_PREFIX}/include/eigen3")
 target_compile_definitions(_wbc_tick PRIVATE BOOST_MPL_LIMIT_LIST_SIZE=30 BOOST_MPL_LIMIT_VECTOR_SIZE=30
                            PINOCCHIO_WITH_URDFDOM)

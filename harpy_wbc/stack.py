@@ -113,8 +113,9 @@ class WbcController:
         state.thrust = thrust  # what the fans make now (N), measured
         failed = self.fans.failed
         state.fan_failed = failed  # fans out of use (the planner replans without them)
-        for j in range(2):
-            self.qp.builder.thrusters[j].enabled = not failed[j]
+        for fan, out in zip(self.qp.builder.thrusters, failed):
+            if fan.enabled == out:  # (set only on a change: a change counts as a new thruster revision)
+                fan.enabled = not out
         t1 = perf_counter()
         refs = self.reference(m.t, state)
         com_plan = np.array(refs.com, dtype=float)

@@ -6,7 +6,8 @@ its state for good; a measured thrust of 200 N from a 53 N fan would be trusted 
 field against bounds no real state can cross (a unit quaternion, joints within their range and a margin,
 speeds, forces and thrusts within a few times what the robot can make); a sample that fails is counted in
 ``rejected`` with its reason in ``last_reason``, and the controller runs on the last good one. Good data
-restores the normal path at the next tick.
+restores the normal path at the next tick. The bounds are this module's constants; the check itself runs in
+compiled code (``harpy_wbc/native/measurement_check.cpp``), one pass over the sample's arrays.
 """
 
 from __future__ import annotations
@@ -14,6 +15,9 @@ from __future__ import annotations
 import dataclasses
 import math
 
+import numpy as np
+
+from harpy_wbc import native
 from harpy_wbc.model.robot import HarpyModel
 from harpy_wbc.types import Measurement
 
@@ -23,6 +27,16 @@ MAX_BASE_RATE_RADPS = 60.0
 MAX_JOINT_RATE_RADPS = 200.0
 MAX_FOOT_FORCE_N = 2000.0
 THRUST_MARGIN = 1.2  # a measured thrust above this share of the fan's maximum is a glitch
+QUATERNION_TOLERANCE = 0.05  # a base quaternion whose norm is further from 1 is a glitch
+
+# the compiled check's codes (harpy_wbc/native/measurement_check.cpp), in the order it checks
+_PROBLEMS = {2: "non-finite time, configuration or velocity", 3: "the base quaternion is not a unit quaternion",
+             4: "a joint reading beyond its range", 5: "a velocity no body of this robot reaches",
+             6: "non-finite imu_rpy", 7: "non-finite imu_gyro", 8: "non-finite imu_accel",
+             10: f"the left foot's force is non-finite or over {MAX_FOOT_FORCE_N:.0f} N",
+             11: f"the right foot's force is non-finite or over {MAX_FOOT_FORCE_N:.0f} N"}
+_NO_ACCEL = np.zeros(0)
+_NOT_SENSED = np.zeros(3)  # a foot force the source does not report
 
 
 class MeasurementGate:
@@ -38,41 +52,28 @@ class MeasurementGate:
         self.upper = model.upperPositionLimit[7:] + JOINT_MARGIN_RAD
         self.max_thrust = THRUST_MARGIN * robot.params.thruster.max_thrust
         self.nq, self.nv = model.nq, model.nv
-        self._bounds = list(zip(self.lower.tolist(), self.upper.tolist()))
+        self._bounds = native.load(required=True).MeasurementBounds(
+            self.lower, self.upper, self.max_thrust, MAX_BASE_SPEED_MPS, MAX_BASE_RATE_RADPS, MAX_JOINT_RATE_RADPS,
+            MAX_FOOT_FORCE_N, QUATERNION_TOLERANCE)
         self.last_good: Measurement | None = None
         self.rejected = 0
         self.last_reason: str | None = None
 
     def problem(self, m: Measurement) -> str | None:
-        """What is wrong with ``m`` (None: nothing). On Python floats: a few microseconds, it runs every tick."""
+        """What is wrong with ``m`` (None: nothing); the check runs in compiled code (about 3 us)."""
         try:
-            q, v, thrust = m.q.tolist(), m.v.tolist(), m.thrust.tolist()
-            imu = {"imu_rpy": m.imu_rpy.tolist(), "imu_gyro": m.imu_gyro.tolist(),
-                   "imu_accel": [] if m.imu_accel is None else m.imu_accel.tolist()}
-            forces = {side: f.tolist() for side, f in m.foot_forces.items()}
-        except AttributeError:
+            forces = m.foot_forces
+            code = self._bounds.check(m.t, m.q, m.v, m.imu_rpy, m.imu_gyro, _NO_ACCEL if m.imu_accel is None else m.imu_accel,
+                                      m.thrust, forces.get("left", _NOT_SENSED), forces.get("right", _NOT_SENSED))
+        except (TypeError, AttributeError):
             return "a field that is not an array"
-        if len(q) != self.nq or len(v) != self.nv:
-            return f"q and v must have {self.nq} and {self.nv} entries, got {len(q)} and {len(v)}"
-        if not math.isfinite(m.t + sum(q) + sum(v)):  # (a NaN or an infinity anywhere carries through the sum)
-            return "non-finite time, configuration or velocity"
-        if abs(math.sqrt(q[3] * q[3] + q[4] * q[4] + q[5] * q[5] + q[6] * q[6]) - 1.0) > 0.05:
-            return "the base quaternion is not a unit quaternion"
-        if not all(lo <= x <= hi for x, (lo, hi) in zip(q[7:], self._bounds)):
-            return "a joint reading beyond its range"
-        if v[0] * v[0] + v[1] * v[1] + v[2] * v[2] > MAX_BASE_SPEED_MPS ** 2 \
-                or v[3] * v[3] + v[4] * v[4] + v[5] * v[5] > MAX_BASE_RATE_RADPS ** 2 \
-                or not all(-MAX_JOINT_RATE_RADPS <= x <= MAX_JOINT_RATE_RADPS for x in v[6:]):
-            return "a velocity no body of this robot reaches"
-        for name, values in imu.items():
-            if not math.isfinite(sum(values)):
-                return f"non-finite {name}"
-        if not all(-1.0 <= x <= self.max_thrust for x in thrust):  # (a NaN fails every comparison)
+        if code == 0:
+            return None
+        if code == 1:
+            return f"q and v must have {self.nq} and {self.nv} entries, got {len(m.q)} and {len(m.v)}"
+        if code == 9:
             return f"a measured thrust outside 0 .. {self.max_thrust:.0f} N"
-        for side, f in forces.items():
-            if not f[0] * f[0] + f[1] * f[1] + f[2] * f[2] <= MAX_FOOT_FORCE_N ** 2:
-                return f"the {side} foot's force is non-finite or over {MAX_FOOT_FORCE_N:.0f} N"
-        return None
+        return _PROBLEMS[code]
 
     def __call__(self, m: Measurement) -> Measurement:
         reason = self.problem(m)

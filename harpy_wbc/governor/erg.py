@@ -36,10 +36,10 @@ import numpy as np
 from scipy.linalg import solve_continuous_lyapunov
 
 from harpy_wbc.errors import ParameterError
-from harpy_wbc.model.robot import HarpyModel
+from harpy_wbc.model.robot import FOOT_FRAMES, HarpyModel
 from harpy_wbc.wbc.problem import References, WbcConfig
 from harpy_wbc.wbc.state import RobotState
-from harpy_wbc.world.constants import GRAVITY, SIDES
+from harpy_wbc.world.constants import GRAVITY
 
 
 
@@ -80,6 +80,7 @@ class ComGovernor:
         self.gamma_down = self.a_down**2 * level
         self.gamma_up = self.a_up**2 * level
         self.kappa = self.max_speed / min(self.gamma_horizontal, self.gamma_down, self.gamma_up)
+        self._p = (float(self.P[0, 0]), float(self.P[0, 1]), float(self.P[1, 1]))
         self.v: np.ndarray | None = None
         self.margin = 0.0
 
@@ -92,44 +93,47 @@ class ComGovernor:
 
     def admissible(self, r: np.ndarray, state: RobotState, refs: References) -> np.ndarray:
         """``r`` clipped to the static admissible box over the feet in contact."""
-        points = [state.foot[f"{SIDES[i]}_foot"]["position"] for i in refs.feet_in_contact()]
-        if not points:
-            return r.copy()
-        ys = [float(p[1]) for p in points]
-        x_mid = sum(float(p[0]) for p in points) / len(points)
-        if len(points) == 2:
-            lo_y, hi_y = min(ys) + self.lateral_margin, max(ys) - self.lateral_margin
+        return np.array(self._admissible(np.asarray(r, dtype=float).tolist(), state, refs))
+
+    def _admissible(self, r: list, state: RobotState, refs: References) -> list:
+        feet = refs.feet_in_contact()
+        if not feet:
+            return list(r)
+        x_mid, lo_y, _ = state.foot[FOOT_FRAMES[feet[0]]]["position"].tolist()
+        hi_y = lo_y
+        if len(feet) == 2:
+            x1, y1, _ = state.foot[FOOT_FRAMES[feet[1]]]["position"].tolist()
+            x_mid = 0.5 * (x_mid + x1)
+            lo_y, hi_y = min(lo_y, y1) + self.lateral_margin, max(hi_y, y1) - self.lateral_margin
             if lo_y > hi_y:
                 lo_y = hi_y = 0.5 * (lo_y + hi_y)
-        else:
-            lo_y = hi_y = ys[0]
-        x, y, z = (float(c) for c in r)
-        return np.array([min(max(x, x_mid - self.x_margin), x_mid + self.x_margin), min(max(y, lo_y), hi_y),
-                         min(max(z, self.z_range[0]), self.z_range[1])])
+        x, y, z = r
+        return [min(max(x, x_mid - self.x_margin), x_mid + self.x_margin), min(max(y, lo_y), hi_y),
+                min(max(z, self.z_range[0]), self.z_range[1])]
 
     def safety_margin(self, state: RobotState) -> float:
         """The dynamic safety margin Delta for the present state and applied reference."""
-        P = self.P
-        p00, p01, p11 = float(P[0, 0]), float(P[0, 1]), float(P[1, 1])
-        energy = []
-        for c, v, de in zip(state.com.tolist(), self.v.tolist(), state.com_velocity.tolist()):
-            e = c - v
-            energy.append(p00 * e * e + 2.0 * p01 * e * de + p11 * de * de)  # per axis x~' P x~
-        return self.kappa * min(self.gamma_horizontal - max(energy[0], energy[1]),
-                                min(self.gamma_down, self.gamma_up) - energy[2])
+        p00, p01, p11 = self._p
+        (cx, cy, cz), (vx, vy, vz), (dx, dy, dz) = state.com.tolist(), self.v.tolist(), state.com_velocity.tolist()
+        ex, ey, ez = cx - vx, cy - vy, cz - vz  # per axis x~' P x~, x~ = (c - v, c')
+        energy_x = p00 * ex * ex + 2.0 * p01 * ex * dx + p11 * dx * dx
+        energy_y = p00 * ey * ey + 2.0 * p01 * ey * dy + p11 * dy * dy
+        energy_z = p00 * ez * ez + 2.0 * p01 * ez * dz + p11 * dz * dz
+        return self.kappa * min(self.gamma_horizontal - max(energy_x, energy_y), min(self.gamma_down, self.gamma_up) - energy_z)
 
     def __call__(self, t: float, state: RobotState, refs: References) -> References:
         if self.v is None:
             self.v = state.com.copy()
-        r = self.admissible(np.asarray(refs.com, dtype=float), state, refs).tolist()
+        # (on floats, without comprehensions: it runs every tick)
+        rx, ry, rz = self._admissible(np.asarray(refs.com, dtype=float).tolist(), state, refs)
         delta = self.safety_margin(state)
         self.margin = delta
-        if not (math.isfinite(delta) and all(math.isfinite(x) for x in r)):
-            delta, r = 0.0, self.v.tolist()  # a non-finite margin or target: the reference holds (no NaN in its state)
-        v = self.v.tolist()
-        diff = [a - b for a, b in zip(r, v)]
-        step = self.dt * max(delta, 0.0) / max(math.sqrt(sum(d * d for d in diff)), self.eta)
-        self.v = np.array([b + step * d for b, d in zip(v, diff)])
+        vx, vy, vz = self.v.tolist()
+        if not (math.isfinite(delta) and math.isfinite(rx + ry + rz)):
+            delta, rx, ry, rz = 0.0, vx, vy, vz  # a non-finite margin or target: the reference holds (no NaN in its state)
+        dx, dy, dz = rx - vx, ry - vy, rz - vz
+        step = self.dt * max(delta, 0.0) / max(math.sqrt(dx * dx + dy * dy + dz * dz), self.eta)
+        self.v = np.array((vx + step * dx, vy + step * dy, vz + step * dz))
         refs.com = self.v.copy()
         refs.com_velocity = np.zeros(3)
         refs.com_acceleration = np.zeros(3)

@@ -1,8 +1,8 @@
 // The whole-body tick in C++: the Pinocchio state of RobotState.update and every per-tick row and task of
 // WbcBuilder.build (the formulation is harpy_wbc/wbc/problem.py's module docstring), written into the Python
 // builder's own numpy buffers (no copies). This is the only implementation of those rows.
-// Constant rows (gimbal cones, chord directions, the spring-stop columns, the thrust-share row) and the gimbal
-// wedge are written by the Python builder; only what changes per tick is written here. SI units, world frame.
+// Constant rows (chord directions, the spring-stop columns, the thrust-share row) are written by the Python
+// builder; only what changes per tick is written here, the gimbal wedge included. SI units, world frame.
 // tests/test_native.py holds the state to Pinocchio's Python bindings and the rows to the rigid-body dynamics and
 // the limits of their solutions.
 
@@ -154,6 +154,9 @@ struct Config {
   double dt = 0.002, gimbal_hold_slew = 0, min_normal_force = 0, max_normal_force = 0, joint_limit_horizon = 0.02;
   double friction_normal_margin = 0.0;  // N: the pyramid's apex moved up, |f_t| <= mu (f_n - margin), ramped with alpha
   double min_collective_thrust = 0.0, torso_yaw_share = 1.0;
+  // the gimbal wedge: how far a servo turns in one tick (rad), tan of the gimbal range, and the least thrust (N)
+  // a fan needs to be given the wedge rather than the whole cone
+  double gimbal_step = 0.0, tan_gimbal = 0.0, wedge_min_thrust = 0.5;
   bool use_thrusters = true;
   double com_kp = 0, com_kd = 0, torso_kp = 0, torso_kd = 0, swing_kp = 0, swing_kd = 0, posture_kp = 0,
          posture_kd = 0, angular_momentum_kd = 0, contact_kv = 0, spring_kd = 0, spring_load_kp = 0,
@@ -173,7 +176,7 @@ enum RefSlot {
   R_HAS_CONTACT_ROT = 41, R_THRUST_PREV = 43, R_THRUST_REF = 47, R_HAS_THRUST_REF = 51, R_FRACTION = 52,
   R_EFFORT = 53, R_HAS_EFFORT = 54, R_SWING = 55, R_HAS_SWING = 73, R_POSTURE = 75, R_HAS_POSTURE = 81,
   R_FAN_ENABLED = 82, R_HOLD_GIMBALS = 84, R_SPRING_LOAD = 85, R_HAS_SPRING_LOAD = 87,
-  R_FORCE_REG = 89, R_HAS_FORCE_REG = 90, R_SIZE = 91
+  R_FORCE_REG = 89, R_HAS_FORCE_REG = 90, R_GIMBAL_PREV = 91, R_HAS_GIMBAL_PREV = 93, R_SIZE = 94
 };
 
 struct Builder {
@@ -208,7 +211,7 @@ struct Builder {
     k_rows = static_cast<int>(K.shape(0));
     nv = static_cast<int>(K.shape(1));
     if (refs.size() < R_SIZE) throw std::invalid_argument("refs buffer too small");
-    if (out.size() < 9) throw std::invalid_argument("out buffer too small");
+    if (out.size() < 13) throw std::invalid_argument("out buffer too small");
     bu.resize(n + m_rows);
     bl.resize(n + m_rows);
     lam.resize(n + m_rows);
@@ -217,8 +220,9 @@ struct Builder {
   }
 
   // Solves the bound QP with DAQP (WbcSolver's other backends solve the same arrays) and unpacks the command.
-  // x_out: the solution (n); sol: [torque (6), thrust command (2, N), gimbal (2, rad), largest constraint
-  // violation, DAQP iterations]. Returns DAQP's exit flag (1: optimal).
+  // x_out: the solution (n); sol: [torque (6, N m, within the drives' peak), thrust command (2, N), gimbal (2, rad,
+  // within what the servo reaches this tick), largest constraint violation, DAQP iterations]. Returns DAQP's exit
+  // flag (1: optimal).
   int solve(py::array_t<double> x_out, py::array_t<double> sol_out, double max_thrust, double gimbal_range) {
     if (x_out.size() != n || sol_out.size() < 12) throw std::invalid_argument("solve buffers have the wrong size");
     RowMap G(ptr(G_), m_rows, n);
@@ -250,14 +254,16 @@ struct Builder {
     for (int i = 0; i < m_rows; ++i) violation = std::max(violation, std::max(glo[i] - gx[i], gx[i] - gup[i]));
     for (int i = 0; i < n; ++i) violation = std::max(violation, std::max(lb[i] - x[i], x[i] - ub[i]));
     if (!x.allFinite()) violation = NAN;
-    sol.head(n_act) = G.middleRows(n_eq, n_act) * x + out.head(n_act);
+    sol.head(n_act) = (G.middleRows(n_eq, n_act) * x + out.head(n_act)).cwiseMax(-c.tau_max).cwiseMin(c.tau_max);
     for (int j = 0; j < 2; ++j) {
       const double beta = c.beta[j];
       const double tx = x[nv + 6 + 2 * j], tz = x[nv + 7 + 2 * j];
       const double magnitude = std::sqrt(tx * tx + tz * tz);
       const double command = beta < 1.0 ? (magnitude - beta * out[6 + j]) / (1.0 - beta) : magnitude;
       sol[6 + j] = std::min(std::max(command, 0.0), max_thrust);
-      sol[8 + j] = tz > 1e-9 ? std::min(std::max(std::atan2(tx, tz), -gimbal_range), gimbal_range) : 0.0;
+      // a fan under 1 mN, whose direction the QP leaves free, turns toward 0 as far as its servo reaches
+      const double tilt = tz > 1e-3 ? std::min(std::max(std::atan2(tx, tz), -gimbal_range), gimbal_range) : 0.0;
+      sol[8 + j] = std::min(std::max(tilt, out[9 + 2 * j]), out[10 + 2 * j]);
     }
     sol[10] = violation;
     sol[11] = res.iter;
@@ -320,6 +326,9 @@ struct Builder {
       for (int a = 0; a < 6; ++a) r[R_POSTURE + a] = q.data()[c.act_q[a]];
     }
     r[R_HOLD_GIMBALS] = py::cast<bool>(refs.attr("hold_gimbals")) ? 1.0 : 0.0;
+    const py::object gimbal_prev = refs.attr("gimbal_prev");
+    r[R_HAS_GIMBAL_PREV] = gimbal_prev.is_none() ? 0.0 : 1.0;
+    if (!gimbal_prev.is_none()) read(gimbal_prev, r + R_GIMBAL_PREV, 2, "gimbal_prev");
     const py::object loads = refs.attr("spring_load");
     for (int i = 0; i < 2; ++i) {
       r[R_HAS_SPRING_LOAD + i] = 0.0;
@@ -336,7 +345,40 @@ struct Builder {
     return build(s);
   }
 
-  // returns the number of task rows written into K, k; out = [t0 (6), |T_prev| (2), spare]
+  // The gimbal rows of each fan. A thrust t = |t| (sin th, cos th) has th <= hi where cos(hi) t_x - sin(hi) t_z <= 0,
+  // and th >= lo where -cos(lo) t_x + sin(lo) t_z <= 0 (t_z >= 0). From the servo's angle now (gimbal_prev) it
+  // reaches [prev - step, prev + step] within the range; a fan making at least wedge_min_thrust gets that wedge,
+  // otherwise the whole cone |t_x| <= tan(gamma) t_z (a fan at rest has no direction to keep, and a wedge around a
+  // zero thrust leaves the solver a degenerate sliver). The reach goes to out[9..12] for the command.
+  void gimbal_wedge(RowMap &G, VecMap &out, const double *r, const double *mags) const {
+    const double gamma = c.gimbal;
+    for (int j = 0; j < 2; ++j) {
+      double lo = -gamma, hi = gamma;
+      if (r[R_HAS_GIMBAL_PREV] > 0.5 && gamma != 0.0) {
+        const double p = r[R_GIMBAL_PREV + j];
+        const double prev = std::isfinite(p) ? std::min(std::max(p, -gamma), gamma) : 0.0;
+        lo = std::max(prev - c.gimbal_step, -gamma);
+        hi = std::min(prev + c.gimbal_step, gamma);
+      }
+      out[9 + 2 * j] = lo;
+      out[10 + 2 * j] = hi;
+      const int row = c.row_thrust[j], col = nv + 6 + 2 * j;
+      if ((lo != -gamma || hi != gamma) && mags[j] >= c.wedge_min_thrust) {
+        G(row, col) = std::cos(hi);
+        G(row, col + 1) = -std::sin(hi);
+        G(row + 1, col) = -std::cos(lo);
+        G(row + 1, col + 1) = std::sin(lo);
+      } else {
+        G(row, col) = 1.0;
+        G(row, col + 1) = -c.tan_gimbal;
+        G(row + 1, col) = -1.0;
+        G(row + 1, col + 1) = -c.tan_gimbal;
+      }
+    }
+  }
+
+  // returns the number of task rows written into K, k; out = [t0 (6), |T_prev| (2), spare, per fan the gimbal
+  // angles its servo reaches this tick (low, high: 4, rad)]
   int build(const State &s) {
     RowMap G(ptr(G_), m_rows, n), H(ptr(H_), n, n), K(ptr(K_), k_rows, nv);
     const RowMap Hc(ptr(Hc_), n, n);
@@ -439,6 +481,7 @@ struct Builder {
       }
       if (!c.use_thrusters || r[R_FAN_ENABLED + j] < 0.5) lb[ts] = ub[ts] = lb[ts + 1] = ub[ts + 1] = 0.0;
     }
+    gimbal_wedge(G, out, r, mags);
 
     // ---- ankle springs on their preload stop
     for (int k = 0; k < 2; ++k) {
@@ -594,8 +637,11 @@ struct Builder {
   }
 };
 
+void bind_measurement_check(py::module_ &m);  // measurement_check.cpp
+
 // ------------------------------------------------------------------------------------------------
 PYBIND11_MODULE(_wbc_tick, m) {
+  bind_measurement_check(m);
   m.doc() = "harpy_wbc's whole-body tick in C++ (Pinocchio state and QP build); see harpy_wbc.native";
   m.attr("REFS_SIZE") = static_cast<int>(R_SIZE);
   auto ref = py::return_value_policy::reference_internal;
@@ -638,7 +684,8 @@ PYBIND11_MODULE(_wbc_tick, m) {
       FIELD(spring_load_kd) FIELD(stroke) FIELD(w_spring_load) FIELD(w_contact) FIELD(w_com) FIELD(w_torso)
       FIELD(w_swing) FIELD(w_posture) FIELD(w_angular_momentum) FIELD(w_thrust_effort) FIELD(w_thrust_smoothness)
       FIELD(w_thrust_net_horizontal) FIELD(w_thrust_tracking) FIELD(w_spring_damping) FIELD(w_force_regularization) FIELD(row_spring)
-      FIELD(row_share) FIELD(stop_tolerance) FIELD(min_contact_weight)
+      FIELD(row_share) FIELD(stop_tolerance) FIELD(min_contact_weight) FIELD(gimbal_step) FIELD(tan_gimbal)
+      FIELD(wedge_min_thrust)
 #undef FIELD
       .def("set_rows", [](Config &c, std::array<int, 2> friction, std::array<int, 2> thrust) {
         c.row_friction[0] = friction[0]; c.row_friction[1] = friction[1];

@@ -56,8 +56,7 @@ class FanMonitor:
 
     def update(self, t: float, measured: np.ndarray, command: np.ndarray) -> None:
         """Compare the measurement with the model; advance the model with the command just sent."""
-        measured = np.asarray(measured, dtype=float).tolist()
-        command = np.asarray(command, dtype=float).tolist()
+        measured, command = np.asarray(measured, dtype=float).tolist(), np.asarray(command, dtype=float).tolist()
         if self._model is None:
             self._model, self._last, self._asked = list(measured), list(measured), list(measured)
         model, beta, last, asked = self._model, self.beta, self._last, self._asked
@@ -113,8 +112,9 @@ class WholeBodyQp:
         self.config = config or WbcConfig()
         self.builder = WbcBuilder(robot, self.config)
         p = robot.params
-        self.solver = WbcSolver(solver, max_thrust=p.thruster.max_thrust, gimbal_range=self.builder.gimbal)
         self.tau_max = p.drive.peak_torque
+        self.solver = WbcSolver(solver, max_thrust=p.thruster.max_thrust, gimbal_range=self.builder.gimbal,
+                                tau_max=self.tau_max)
         self.max_thrust = p.thruster.max_thrust
         self.qp_failures = 0
         self.last_diagnosis: str | None = None
@@ -143,15 +143,13 @@ class WholeBodyQp:
             if retry.ok:
                 solution = retry
         self.last_solution = solution
-        if solution.ok:
+        if solution.ok:  # (the solver's command is within the torque, thrust and gimbal limits)
             torque = solution.torque
             friction = self.config.drive_friction_comp_nm
             if friction > 0.0:  # the drives' Coulomb friction, fed forward along each joint's motion (smoothed at rest)
-                torque = torque + friction * np.tanh(state.v[self.builder.act_v] / FRICTION_SMOOTHING_RADPS)
-            # (the solution is within its limits already: the clip is the last guard before the actuators)
-            command = Command(joint_torque=np.minimum(np.maximum(torque, -self.tau_max), self.tau_max),
-                              thrust=np.minimum(np.maximum(solution.thrust_command, 0.0), self.max_thrust),
-                              gimbal=solution.gimbal.copy(), mode="torque")
+                torque = np.clip(torque + friction * np.tanh(state.v[self.builder.act_v] / FRICTION_SMOOTHING_RADPS),
+                                 -self.tau_max, self.tau_max)
+            command = Command(joint_torque=torque, thrust=solution.thrust_command, gimbal=solution.gimbal, mode="torque")
             self._last_command = command
         else:
             # hold: the last good torques, and the fans at the thrust they make now (never spin them up
@@ -161,6 +159,6 @@ class WholeBodyQp:
             command = Command(joint_torque=np.zeros(6) if last is None else np.clip(last.joint_torque, -self.tau_max, self.tau_max),
                               thrust=safe_thrust if last is None else np.minimum(last.thrust, safe_thrust),
                               gimbal=self._gimbal.copy(), mode="torque")
-        self._gimbal = command.gimbal.copy()
+        self._gimbal = command.gimbal  # (a fresh array each tick: the solution's, or the copy above)
         self.timing = {"build": t3 - t2, "solve": t4 - t3, "command": perf_counter() - t4}
         return command

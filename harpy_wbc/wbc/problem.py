@@ -256,7 +256,11 @@ class References:
     def feet_in_contact(self) -> list[int]:
         """Indices (into ``SIDES``) of the feet whose contact weight makes them active (at least
         :data:`MIN_CONTACT_WEIGHT`)."""
-        return [i for i, side in enumerate(SIDES) if self.contact.get(side, 0.0) >= MIN_CONTACT_WEIGHT]
+        contact = self.contact  # (no comprehension: it runs a few times a tick)
+        feet = [0] if contact.get("left", 0.0) >= MIN_CONTACT_WEIGHT else []
+        if contact.get("right", 0.0) >= MIN_CONTACT_WEIGHT:
+            feet.append(1)
+        return feet
 
 
 @dataclass
@@ -292,7 +296,7 @@ class WbcProblem:
     gimbal_bounds: np.ndarray | None = None  # per fan, the [lowest, highest] gimbal angle reachable this tick (rad)
 
 
-GIMBAL_WEDGE_MIN_THRUST = 0.5  # N: a fan making less is given the whole gimbal cone (see WbcBuilder._gimbal_wedge)
+GIMBAL_WEDGE_MIN_THRUST = 0.5  # N: a fan making less is given its whole gimbal cone, not the wedge its servo reaches
 BIG = 1e20  # stands for infinity in bounds (proxsuite and daqp both take it)
 
 
@@ -300,8 +304,8 @@ class WbcBuilder:
     """Builds the whole-body QP of one tick from a :class:`RobotState` and :class:`References`.
 
     Arrays are allocated once and written into each tick. Each row has one implementation: the rows that never
-    change (gimbal cone, thrust chords, spring stops, the thrust share) are written here at construction, a
-    fan's gimbal wedge by :meth:`_gimbal_wedge`, and every per-tick row and task by the compiled builder
+    change (thrust chords, spring stops, the thrust share) are written here at construction, and every per-tick
+    row and task (the gimbal wedge a fan's servo reaches this tick included) by the compiled builder
     (``harpy_wbc/native/wbc_tick.cpp``) into the same arrays. A task written in Python
     (:class:`~harpy_wbc.wbc.task.Task`) adds its rows after them. The config is read at the first build and
     again after a weight changes.
@@ -397,9 +401,6 @@ class WbcBuilder:
         self.G[r, L.thrust(0).start + 1] = 1.0
         self.G[r, L.thrust(1).start + 1] = 1.0
         self.eq_rows = {"dynamics": slice(0, self.n_eq)}
-        # each fan's two gimbal rows (row, first column) and the wedge they hold (None: the whole cone, as written above)
-        self._wedge_rows = [(self.rows[f"thrust_{side}"].start, L.thrust(j).start) for j, side in enumerate(SIDES)]
-        self._wedge_key: list = [None, None]
         self.in_rows = {name: slice(sl.start - self.n_eq, sl.stop - self.n_eq) for name, sl in self.rows.items()
                         if name != "dynamics"}
 
@@ -433,10 +434,11 @@ class WbcBuilder:
         c.row_spring, c.row_share = self.rows["spring_stops"].start, self.rows["thrust_share"].start
         c.stop_tolerance = SPRING_STOP_TOLERANCE
         c.min_contact_weight = MIN_CONTACT_WEIGHT
+        c.gimbal_step, c.tan_gimbal, c.wedge_min_thrust = self.gimbal_step, self._tan_gimbal, GIMBAL_WEDGE_MIN_THRUST
         b = mod.Builder(c)
         self._data_key = self._thrusters_and_contacts()
         self._H = np.zeros_like(self.H_const)
-        self._native_out = np.zeros(9)
+        self._native_out = np.zeros(13)  # [t0 (6), |T_prev| (2), spare, the gimbals' reach (2 x [low, high])]
         self._native_beta = np.array(c.beta)
         self._native_refs = np.zeros(mod.REFS_SIZE)
         b.bind(self.G, self.glo, self.gup, self.lb, self.ub, self._H, self.H_const, self._g, self.K, self.k,
@@ -474,7 +476,8 @@ class WbcBuilder:
         w = self.config.weights
         loads = () if refs.spring_load is None or w.get("spring_load", 0.0) <= 0 else \
             tuple(i for i in active if SIDES[i] in refs.spring_load)
-        return (tuple(active), tuple(side for side in SIDES if side in refs.swing), refs.posture is not None,
+        swing = refs.swing
+        return (tuple(active), tuple(side for side in SIDES if side in swing) if swing else (), refs.posture is not None,
                 refs.thrust_ref is not None and w.get("thrust_tracking", 0.0) > 0,
                 w.get("thrust_net_horizontal", 0.0) > 0 and bool(active), loads)
 
@@ -546,7 +549,8 @@ class WbcBuilder:
             problem = self._native_problem = WbcProblem(
                 H=self._H, g=self._g, A=G[:n_eq], b=glo[:n_eq], C=G[n_eq:], l=glo[n_eq:], u=gup[n_eq:], lb=self.lb,
                 ub=self.ub, eq_rows=self.eq_rows, in_rows=self.in_rows, tasks=tasks, task_rows=(), torque_map=(G[n_eq:self.layout.nv], out[0:6]),
-                layout=self.layout, thrust_lag=(self._native_beta, out[6:8]), G=G, glo=glo, gup=gup, native=self._native_solve)
+                layout=self.layout, thrust_lag=(self._native_beta, out[6:8]), G=G, glo=glo, gup=gup, native=self._native_solve,
+                gimbal_bounds=out[9:13].reshape(2, 2))
         problem.tasks = tasks
         problem.task_rows = (self.K[:n_rows], self.k[:n_rows])
         return problem
@@ -565,6 +569,7 @@ class WbcBuilder:
             H[idx[ts], idx[ts]] += w["thrust_effort"] + w["thrust_smoothness"]
         self.H_const = H
         self._g = np.zeros(n)
+        self._g_dirty = False  # entries beyond the compiled rows' hold an added task's (zeroed before the next build)
 
     def build(self, s: RobotState, refs: References) -> WbcProblem:
         """The QP of one tick (see the module docstring for the formulation).
@@ -581,10 +586,11 @@ class WbcBuilder:
         f_reg = refs.force_regularization
         if f_reg is not None and not is_nonnegative_number(f_reg):
             raise ParameterError(f"References.force_regularization must be a weight >= 0, got {f_reg!r}")
-        self._g[:] = 0.0  # the compiled build writes only the entries its rows use
+        if self._g_dirty:  # the compiled build writes only the entries its rows use; added tasks may write others
+            self._g[:] = 0.0
+        self._g_dirty = bool(self._user_tasks)
         refs = self._contact_weights(refs)
         problem = self._build_native(s, refs)
-        problem.gimbal_bounds = self._gimbal_wedge(refs, problem.thrust_lag[1])
         return self._add_user_tasks(problem, s, refs)
 
     # ---- tasks by name --------------------------------------------------------------------------
@@ -650,38 +656,3 @@ class WbcBuilder:
         self._native_builder = None  # set up again at the next build, with the new weights and buffers
         w = self.config.weights
         self._weights_seen = (id(w), w.version)
-
-    def _gimbal_wedge(self, refs: References, mags: np.ndarray) -> np.ndarray:
-        """Write each fan's gimbal rows for this tick and return the angles its servo reaches (2 x [low, high], rad).
-
-        A thrust ``t = |t| (sin th, cos th)`` has ``th <= hi`` where ``cos(hi) t_x - sin(hi) t_z <= 0`` and
-        ``th >= lo`` where ``-cos(lo) t_x + sin(lo) t_z <= 0`` (with ``t_z >= 0``). With ``gimbal_prev`` the servo
-        reaches ``[th_prev - gimbal_rate dt, th_prev + gimbal_rate dt]`` within the range, and a fan making (``mags``,
-        N: the magnitudes of ``thrust_prev``, which the build has worked out) at least
-        :data:`GIMBAL_WEDGE_MIN_THRUST` gets that wedge; otherwise the rows are the whole gimbal cone
-        ``|t_x| <= tan(gamma) t_z`` (a fan at rest has no direction to keep, and a wedge around a zero thrust leaves
-        the solver a degenerate sliver), and the command is still kept within reach (:func:`~harpy_wbc.wbc.solve`)."""
-        G, gamma = self.G, self.gimbal
-        previous = None if refs.gimbal_prev is None or gamma == 0.0 else np.asarray(refs.gimbal_prev, dtype=float).tolist()
-        magnitudes = np.asarray(mags, dtype=float).tolist()
-        reach = []
-        for j in range(2):
-            if previous is None:
-                lo, hi = -gamma, gamma
-            else:
-                prev = previous[j]
-                prev = min(max(prev, -gamma), gamma) if math.isfinite(prev) else 0.0
-                lo, hi = max(prev - self.gimbal_step, -gamma), min(prev + self.gimbal_step, gamma)
-            reach.append([lo, hi])
-            wedge = (lo, hi) if (lo, hi) != (-gamma, gamma) and magnitudes[j] >= GIMBAL_WEDGE_MIN_THRUST else None
-            if wedge == self._wedge_key[j]:
-                continue  # the rows hold it already (nothing else writes them)
-            self._wedge_key[j] = wedge
-            r, c = self._wedge_rows[j]
-            if wedge is not None:
-                G[r, c], G[r, c + 1] = math.cos(hi), -math.sin(hi)
-                G[r + 1, c], G[r + 1, c + 1] = -math.cos(lo), math.sin(lo)
-            else:
-                G[r, c], G[r, c + 1] = 1.0, -self._tan_gimbal
-                G[r + 1, c], G[r + 1, c + 1] = -1.0, -self._tan_gimbal
-        return np.array(reach)

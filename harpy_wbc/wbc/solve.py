@@ -79,10 +79,11 @@ class WbcSolver:
         solver: ``"proxsuite"`` (direct, warm-started) or a qpsolvers backend name (``"proxqp"``,
             ``"daqp"``, ``"osqp"``, ...).
         tolerance: accepted constraint violation.
+        max_thrust, gimbal_range, tau_max: the command's limits (N, rad, N m; no torque clip when None).
     """
 
     def __init__(self, solver: str = "daqp", tolerance: float = 1e-5, max_thrust: float = 53.0,
-                 gimbal_range: float = 0.5):
+                 gimbal_range: float = 0.5, tau_max: float | None = None):
         if solver in qpsolvers.available_solvers and solver not in ("daqp", "proxsuite"):
             solver = f"qpsolvers:{solver}"
         if solver not in SOLVERS:
@@ -90,25 +91,24 @@ class WbcSolver:
         self.solver = solver
         self.tolerance = tolerance
         self.max_thrust = max_thrust
+        self.tau_max = tau_max  # the joint torques' clip (N m; the compiled solve clips to the builder's own)
         self.gimbal_range = gimbal_range
         self._qp = None
-        self._x = self._sol = None
 
     def _solve_native(self, p: WbcProblem) -> WbcSolution:
         """DAQP called from C++ on the builder's own buffers, the command unpacked there too."""
         n = p.H.shape[0]
-        if self._x is None or self._x.size != n:
-            self._x, self._sol = np.zeros(n), np.zeros(12)
+        out = np.empty(n + 12)  # a fresh record each tick: x, then [torque, thrust command, gimbal, violation, iterations]
+        x, sol = out[:n], out[n:]
         t0 = time.perf_counter()
-        flag = p.native[0].solve(self._x, self._sol, self.max_thrust, self.gimbal_range)
+        flag = p.native[0].solve(x, sol, self.max_thrust, self.gimbal_range)
         solve_us = (time.perf_counter() - t0) * 1e6
-        x, sol = self._x.copy(), self._sol
         if flag != 1:
             status = f"daqp exit flag {flag}"
         elif not sol[10] <= self.tolerance:  # NaN-safe
             status = f"solved, but the solution violates its constraints by {sol[10]:.2e}"
-        else:
-            return _solved(p, x, sol[0:6].copy(), sol[6:8].copy(), sol[8:10].copy(), "solved", solve_us)
+        else:  # the torque, thrust and gimbal commands come clipped to their limits
+            return _solved(p, x, sol[0:6], sol[6:8], sol[8:10], "solved", solve_us)
         return WbcSolution(ok=False, status=status, x=x, diagnosis=diagnose(p, self), solve_us=solve_us)
 
     def _proxsuite(self, p: WbcProblem) -> tuple[np.ndarray, bool, str]:
@@ -197,24 +197,21 @@ class WbcSolver:
         beta = np.asarray(beta, dtype=float)
         command = np.where(beta < 1.0, (magnitude - beta * prev) / np.where(beta < 1.0, 1.0 - beta, 1.0), magnitude)
         g_max, t_max = self.gimbal_range, self.max_thrust
-        gimbal = [min(max(math.atan2(tx, tz), -g_max), g_max) if tz > 1e-9 else 0.0 for tx, tz in thrust]
-        return _solved(p, x, T @ x + t0, np.array([min(max(c, 0.0), t_max) for c in command]), np.array(gimbal),
-                       status, solve_us)
+        # the gimbal commands are kept in the angles the servos reach this tick (``p.gimbal_bounds``): a fan under
+        # 1 mN of thrust, whose direction the QP leaves free, turns toward 0 as far as it can (as the compiled solve)
+        reach = [(-g_max, g_max)] * 2 if p.gimbal_bounds is None else p.gimbal_bounds.tolist()
+        gimbal = [min(max(min(max(math.atan2(tx, tz), -g_max), g_max) if tz > 1e-3 else 0.0, lo), hi)
+                  for (tx, tz), (lo, hi) in zip(thrust.tolist(), reach)]
+        torque = T @ x + t0 if self.tau_max is None else np.clip(T @ x + t0, -self.tau_max, self.tau_max)
+        return _solved(p, x, torque, np.array([min(max(c, 0.0), t_max) for c in command]), np.array(gimbal), status,
+                       solve_us)
 
 
 def _solved(p: WbcProblem, x: np.ndarray, torque, thrust_command, gimbal, status: str, solve_us: float) -> WbcSolution:
-    """A successful solution record: ``x`` split by the problem's layout, with the command it makes. The gimbal
-    commands are kept in the angles the servos reach this tick (``p.gimbal_bounds``): a fan under 1 mN of thrust,
-    whose direction the QP leaves free, turns toward 0 as far as it can."""
-    L = p.layout
-    thrust = x[L.thrusts].reshape(2, 2)
-    if p.gimbal_bounds is not None:
-        (lo0, hi0), (lo1, hi1) = p.gimbal_bounds.tolist()
-        (g0, g1), (tz0, tz1) = np.asarray(gimbal, dtype=float).tolist(), thrust[:, 1].tolist()
-        gimbal = np.array([min(max(g0 if tz0 > 1e-3 else 0.0, lo0), hi0), min(max(g1 if tz1 > 1e-3 else 0.0, lo1), hi1)])
-    return WbcSolution(ok=True, status=status, x=x, dv=x[L.dv], forces=x[L.forces].reshape(2, 3), thrust=thrust,
-                       torque=torque, thrust_command=thrust_command, gimbal=gimbal, stop_forces=x[L.stop(0):L.stop(1) + 1],
-                       solve_us=solve_us)
+    """A successful solution record: ``x`` split by the problem's layout, with the command it makes."""
+    nv = p.layout.nv  # (positional: this runs every tick)
+    return WbcSolution(True, status, x, x[:nv], x[nv:nv + 6].reshape(2, 3), x[nv + 6:nv + 10].reshape(2, 2), torque,
+                       thrust_command, gimbal, x[nv + 10:nv + 12], None, {}, solve_us)
 
 
 def task_residuals(p: WbcProblem, x: np.ndarray) -> dict:
