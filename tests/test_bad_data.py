@@ -29,6 +29,11 @@ def test_a_good_measurement_passes_the_gate_unchanged(robot, start):
     ("v", 0, 40.0, "velocity"),
     ("thrust", 0, 200.0, "thrust"),
     ("imu_gyro", 1, np.inf, "imu_gyro"),
+    ("imu_rpy", 0, np.nan, "imu_rpy"),
+    ("imu_accel", 2, np.nan, "imu_accel"),
+    ("v", 4, 100.0, "velocity"),  # a base rate over 60 rad/s
+    ("v", 10, -300.0, "velocity"),  # a joint rate over 200 rad/s
+    ("thrust", 1, -5.0, "thrust"),
 ])
 def test_a_bad_sample_is_replaced_by_the_last_good_one_and_named(robot, start, field, index, value, reason):
     gate = MeasurementGate(robot)
@@ -38,6 +43,15 @@ def test_a_bad_sample_is_replaced_by_the_last_good_one_and_named(robot, start, f
     out = gate(dataclasses.replace(start, t=start.t + 0.002, **{field: bad}))
     assert gate.rejected == 1 and reason in gate.last_reason
     assert out.t == start.t + 0.002 and np.array_equal(out.q, start.q) and np.array_equal(out.thrust, start.thrust)
+
+
+def test_a_bad_foot_force_a_wrong_size_and_a_missing_array_are_named(robot, start):
+    gate = MeasurementGate(robot)
+    forces = dict(start.foot_forces, right=np.array([0.0, 0.0, 5000.0]))
+    assert "right foot" in gate.problem(dataclasses.replace(start, foot_forces=forces))
+    assert "15 and 14 entries" in gate.problem(dataclasses.replace(start, q=start.q[:-1]))
+    assert "not an array" in gate.problem(dataclasses.replace(start, imu_gyro=None))
+    assert gate.problem(dataclasses.replace(start, foot_forces={})) is None  # a source without force sensing
 
 
 def test_the_plant_glitches_one_measurement_when_asked(robot):
