@@ -2,14 +2,9 @@ r"""The walking reference: MPC footholds and thrust -> swing curves, contact ram
 
 Each tick :class:`Walker` turns the measured state into :class:`~harpy_wbc.wbc.problem.References`:
 
-* **Steps are events, not a clock.** A step is a single-support swing of ``swing_time`` followed by a
-  double support of ``double_support_time``. The swing foot is on the ground when its sphere's
-  bottom is within ``touch_tolerance`` of the terrain (kinematics of the measured joints and base).
-  A swing that has not touched down when its curve ends keeps its foot descending at
-  ``descent_speed``; the next foot lifts only ``double_support_time`` after the touchdown.
-* **Contact ramps.** After a touchdown the new foot's weight :math:`\alpha` rises from 0 to 1 over
-  ``ramp_time``; during double support the foot about to swing ramps from 1 down to 0, so neither the
-  ground force nor the torques jump at lift-off and touchdown.
+* **Steps are events, not a clock** (:class:`~harpy_wbc.locomotion.step_sequencer.StepSequencer`): a swing
+  of ``swing_time`` ends when the foot touches the ground, then a double support of ``double_support_time``
+  ramps the landed foot in and the other out before it lifts.
 * **The MPC** (:class:`~harpy_wbc.mpc.lip_mpc.LipMpc`, re-solved every ``mpc_period``) plans in the
   heading frame from the measured CoM: the next footholds and the fans' vertical forces. The swing
   curve is retargeted to the planned foothold until ``freeze_time`` before its end.
@@ -107,11 +102,12 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from harpy_wbc.errors import ParameterError, is_nonnegative_number
-from harpy_wbc.gait.swing import SwingTrajectory
 from harpy_wbc.locomotion.fan_policy import FansOnDemand
 from harpy_wbc.locomotion.heading import Heading, level_rotation
 from harpy_wbc.locomotion.observer import DisturbanceObserver, SpeedIntegral
 from harpy_wbc.locomotion.slope_push import SlopePush, push_angle
+from harpy_wbc.locomotion.step_sequencer import OTHER as _OTHER
+from harpy_wbc.locomotion.step_sequencer import StepSequencer, StepTiming
 from harpy_wbc.locomotion.two_foot_stand import TwoFootStand, hip_reach
 from harpy_wbc.model.robot import HarpyModel
 from harpy_wbc.mpc.beside import MpcBeside
@@ -124,7 +120,6 @@ from harpy_wbc.world.constants import GRAVITY, SIDES
 if TYPE_CHECKING:
     from harpy_wbc.world.terrain import Terrain
 
-_OTHER = {"left": "right", "right": "left"}
 MPC_BESIDE_DELAY_TICKS = 2  # with the MPC beside the tick, its plan is taken this many ticks after it was sent
 SPEED_BIAS_FLOOR = 0.05  # m/s: the speed integral's bound at a zero command (WalkerConfig.speed_bias_fraction)
 
@@ -223,6 +218,10 @@ class WalkerConfig:
             raise ParameterError("push_margin needs plan_friction and must be in [0, 0.5) rad")
 
 
+def _on_steps(name: str) -> property:
+    return property(lambda self: getattr(self.sequencer, name), lambda self, value: setattr(self.sequencer, name, value))
+
+
 class Walker:
     """Reference source for :class:`~harpy_wbc.stack.WbcController` (``(t, state) -> References``).
 
@@ -249,11 +248,8 @@ class Walker:
                                     w_lane=c.w_lane, **(c.mpc or {}))
         self.lip: ThrusterLip | None = None
         self.mpc: LipMpc | None = None
-        self.phase = "stand"
-        self.stance = _OTHER[c.first_stance]  # the stand ends with a "touchdown" of first_stance's other foot
-        self.swing: SwingTrajectory | None = None
+        self.sequencer = StepSequencer(self._step_timing(), c.first_stance)
         self._step_target: np.ndarray | None = None  # heading frame, m: the next foothold when not the MPC's
-        self.touchdown_time = -math.inf
         self.plan: MpcPlan | None = None
         self._next_mpc = -math.inf
         self._plan_wait = 0  # ticks until the plan sent to the MPC beside the tick is taken (mpc_beside)
@@ -264,7 +260,6 @@ class Walker:
         self.fan_policy = FansOnDemand(c.fans_on_demand, c.fans_sleep_after, c.fans_sleep_ramp, robot.mass)
         self._last_t: float | None = None
         self._stand_com: np.ndarray | None = None
-        self.steps = 0
         self._halted = False
         self.halt_time: float | None = None  # s, when the robot stood (``halt``: the first touchdown that can stand)
         self._failure_time: float | None = None  # when a fan failure was found (s)
@@ -272,14 +267,17 @@ class Walker:
         self.speed_command = 0.0  # m/s along the heading: ``speed``, followed at ``speed_rate`` (from 0 at the start)
         self.roll = 0.0  # rad, the torso's roll reference of the last tick (``roll_gain``; heading frame)
         self._failure_roll = 0.0  # rad, ... when the fan failure was found (eased back to level from there)
-        self.touchdowns: list[dict] = []  # per touchdown: time, side, planned and actual foot position (m)
-        self.liftoffs: list[tuple[float, str]] = []  # per lift-off: time (s), side
-        self.late_touchdowns = 0
         self.log: dict = {}
+
+    def _step_timing(self) -> StepTiming:
+        c = self.cfg
+        return StepTiming(c.swing_time, c.double_support_time, c.ramp_time, c.freeze_time, c.descent_speed,
+                          c.touch_tolerance, c.step_height, c.approach_height)
 
     def _configure_components(self) -> None:
         """Hand the config's fields to the components, keeping their state (a fan failure's gait may change them)."""
         c = self.cfg
+        self.sequencer.timing = self._step_timing()
         self.observer.time_constant, self.observer.impulse = c.observer_time, c.observer_impulse
         integral = self.speed_integral
         integral.gain, integral.max_bias, integral.fraction = c.speed_integral_gain, c.max_speed_bias, c.speed_bias_fraction
@@ -343,10 +341,7 @@ class Walker:
         """The MPC's problem of this tick: :meth:`LipMpc.solve`'s arguments."""
         c = self.cfg
         stance_foot = state.foot[f"{self.stance}_foot"]["position"][:2]
-        if self.phase == "swing":
-            t_remaining = max(self.swing.t_end - t, 0.02)
-        else:
-            t_remaining = max(self.touchdown_time + c.double_support_time + c.swing_time - t, 0.02)
+        t_remaining = self.sequencer.time_to_touchdown(t)
         s = np.concatenate([self.heading.to_frame(state.com[:2]), self.heading.to_frame(state.com_velocity[:2])])
         return (s, self.heading.to_frame(stance_foot) - self.pivot_lag, self.stance, t_remaining), dict(
             velocity_ref=(self.speed_command + self.speed_bias, 0.0), thrust_now=thrust_now, lane=self.lane,
@@ -455,13 +450,9 @@ class Walker:
             self._wake_fans(t)
 
     def _liftoff(self, t: float, state: RobotState, side: str) -> None:
-        c = self.cfg
-        self.liftoffs.append((t, side))
         start = state.foot[f"{side}_foot"]["position"].copy()
-        self._update_step_target(t, state, t + c.swing_time)  # (self.swing is still the last swing's)
-        self.swing = SwingTrajectory(start, self._landing_point(start[:2] if self.plan is None else None), c.step_height,
-                                     t, c.swing_time, approach=c.approach_height)
-        self.phase = "swing"
+        self._update_step_target(t, state, t + self.cfg.swing_time)  # (self.swing is still the last swing's)
+        self.sequencer.lift_off(t, start, self._landing_point(start[:2] if self.plan is None else None))
 
     def _lateral_capture_at(self, t: float, state: RobotState, t_end: float) -> float:
         """Where the lateral capture point (heading frame, m) will be at ``t_end`` (s), carried on from now over the
@@ -497,25 +488,15 @@ class Walker:
         self.log = {"phase": 5.0}
         return self.stand.refs(state, z_ref, contact, self.base_rotation, self.posture, failed)
 
-    def _expected_touchdown(self, t: float) -> float:
-        """When the swing curve brings the foot within ``touch_tolerance`` of the ground (s): before its end, which
-        is ``touchdown_depth`` below the ground (measured: 25 ms before it on the fan gait)."""
-        c, sw = self.cfg, self.swing
-        touch = sw.target[2] + c.touchdown_depth + c.touch_tolerance
-        for tau in np.linspace(max(t, sw.t_start + 0.5 * sw.duration), sw.t_end, 16):
-            if sw.sample(float(tau))[0][2] < touch:
-                return float(tau)
-        return sw.t_end
-
     def _update_step_target(self, t: float, state: RobotState, touchdown: float | None = None) -> None:
         """The next foothold: the MPC's, or toward a stand :meth:`_stand_step`'s (after a failure, ``halt``), for a
-        touchdown at ``touchdown`` (s; None: :meth:`_expected_touchdown`, which samples the swing curve, about 0.4 ms,
+        touchdown at ``touchdown`` (s; None: :meth:`StepSequencer.expected_touchdown`, which samples the swing curve, 0.4 ms,
         and so is worked out only toward a stand)."""
         toward_stand = self.cfg.halt and self._failure_time is not None and not self._halted and self.plan is not None
         if not toward_stand:
             self._step_target = None
             return
-        t_end = self._expected_touchdown(t) if touchdown is None else touchdown
+        t_end = self.sequencer.expected_touchdown(t, self.cfg.touchdown_depth) if touchdown is None else touchdown
         self._step_target = self._stand_step(t, state, self.plan.footholds[0], t_end)
 
     def _landing_point(self, xy=None) -> np.ndarray:
@@ -543,8 +524,9 @@ class Walker:
                 refs.max_thrust_fraction = 0.0
             self.log = {"phase": 0.0}
             return refs
-        if self.phase == "stand":  # the walk begins as if the first stance foot had just landed
-            self.phase, self.stance, self.touchdown_time = "double", c.first_stance, t
+        steps = self.sequencer
+        if steps.phase == "stand":  # the walk begins as if the first stance foot had just landed
+            steps.begin(t, c.first_stance)
         failed = getattr(state, "fan_failed", (False, False))
         if any(failed[j] and self.mpc.fan_max[j] > 0 for j in range(2)):  # a fan died: plan without it, now
             self._on_fan_failure(failed)
@@ -570,41 +552,22 @@ class Walker:
         if t >= self._next_mpc:
             self._replan(t, state, thrust_now)
             self._next_mpc = t + c.mpc_period
-        swing_side = _OTHER[self.stance]
-        if self.phase == "double":
-            since = t - self.touchdown_time
-            contact[self.stance] = min(1.0, since / c.ramp_time)
-            contact[swing_side] = max(0.0, 1.0 - since / c.double_support_time)
-            if since >= c.double_support_time:
-                self._liftoff(t, state, swing_side)
-        if self.phase == "swing":
+        swing_side = steps.swing_side
+        if steps.phase == "double" and steps.double_support(t, contact):
+            self._liftoff(t, state, swing_side)
+        if steps.phase == "swing":
             contact[swing_side] = 0.0
-            sw = self.swing
-            if t < sw.t_end - c.freeze_time and self.plan is not None:
+            if steps.retargetable(t) and self.plan is not None:
                 self._update_step_target(t, state)
-                sw.retarget(t, self._landing_point())
-            p, v, a = sw.sample(t)
-            if t > sw.t_end:  # late: keep reaching down
-                p = p.copy()
-                p[2] -= c.descent_speed * (t - sw.t_end)
-                v = np.array([0.0, 0.0, -c.descent_speed])
-                a = np.zeros(3)
-            swing_refs[swing_side] = (p, v, a)
-            progress = (t - sw.t_start) / sw.duration
-            if progress > 0.5 and self.foot_clearance(state, swing_side) < c.touch_tolerance:
-                if t > sw.t_end + 0.02:
-                    self.late_touchdowns += 1
-                self.steps += 1
-                self.touchdowns.append({"t": t, "side": swing_side, "planned": sw.target[:2].copy(),
-                                        "actual": state.foot[f"{swing_side}_foot"]["position"][:2].copy(),
-                                        "com": state.com[:2].copy(), "com_velocity": state.com_velocity[:2].copy()})
+                steps.swing.retarget(t, self._landing_point())
+            swing_refs[swing_side] = steps.swing_reference(t)
+            if steps.landed(t, self.foot_clearance(state, swing_side)):
+                steps.touch_down(t, state.foot[f"{swing_side}_foot"]["position"], state.com, state.com_velocity)
                 if c.heading_follow > 0:
                     self._follow_yaw(state)
                 self._halted = c.halt and self.stand.can_stand(state, failed)
                 if self._halted and self.halt_time is None:
                     self.halt_time = t
-                self.stance, self.touchdown_time, self.phase = swing_side, t, "double"
-                contact[swing_side] = 0.0
                 swing_refs.pop(swing_side)
                 self._next_mpc = -math.inf  # replan with the new stance foot next tick
         # CoM: LIP feed-forward horizontally (see module doc), height held
@@ -705,6 +668,16 @@ class Walker:
         self.heading.set(heading)
 
     base_rotation = property(lambda self: self.heading.base_rotation)  # the torso's level reference (world)
+
+    # the step sequencer's state and record, by their names on the walker (the jump sets its own phases)
+    phase = _on_steps("phase")
+    stance = _on_steps("stance")
+    swing = _on_steps("swing")
+    touchdown_time = _on_steps("touchdown_time")
+    steps = _on_steps("steps")
+    late_touchdowns = _on_steps("late_touchdowns")
+    touchdowns = _on_steps("touchdowns")
+    liftoffs = _on_steps("liftoffs")
 
     def _follow_yaw(self, state: RobotState) -> None:
         """Move the heading ``heading_follow`` of the way to the torso's measured yaw (at a touchdown): the heading
