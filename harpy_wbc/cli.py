@@ -188,6 +188,8 @@ def _cmd_run(args) -> int:
     if not 0.0 < duration <= 600.0:
         raise ParameterError(f"--duration must be in (0, 600] s, got {duration}")
     scenario.check_run(params, duration, args.seed, overrides)
+    if args.realtime and args.view:
+        raise ParameterError("--realtime and --view together: the live view would take the controller's time")
     outputs = Outputs()
     try:
         targets = {}
@@ -224,7 +226,8 @@ def _cmd_run(args) -> int:
     if not args.quiet and args.json != "-":
         verdict = "SUCCESS" if m["success"] else f"FAILURE: {m['failure_reason']}"
         print(f"{m['scenario']}: {verdict}")
-        print(f"  simulated {m['sim_time_s']} s in {m['wall_time_s']} s, realtime factor {m['realtime_factor']}")
+        print(f"  simulated {m['sim_time_s']} s in {m['wall_time_s']} s, realtime factor {m['realtime_factor']}"
+              + (f", deadline misses {m['deadline_misses']}" if m.get("realtime") else ""))
         print(f"  distance {m['distance_m']} m, mean speed {m['mean_speed_mps']} m/s, "
               f"max roll {m['max_roll_deg']} deg, max pitch {m['max_pitch_deg']} deg")
         print(f"  thrust mean {m['thrust_mean_n']} N, max {m['thrust_max_n']} N, energy {m['thrust_energy_j']} J")
@@ -253,6 +256,8 @@ def _simulate(args, scenarios, overrides):
             bar.refresh()
 
     try:
+        if args.realtime:  # (wall-clock time: no progress bar, no live view)
+            return scenarios.run(args.name, overrides, args.duration, args.seed, realtime=True)
         if args.view:
             view = _LiveView()
         result = scenarios.run(args.name, overrides, args.duration, args.seed, progress, view)
@@ -389,6 +394,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--check", action="store_true", help="exit 1 when the scenario fails its success criteria")
     run.add_argument("--quiet", action="store_true", help="no progress bar, no summary")
     run.add_argument("--view", action="store_true", help="open a meshcat server, print its URL, show the run live")
+    run.add_argument("--realtime", action="store_true",
+                     help="wall-clock time: the plant in its own process at the control rate (deadline_misses)")
     run.set_defaults(func=_cmd_run)
     sweep = sub.add_parser("sweep", help="run a campaign (grids, random draws, seeds) on Dask into a Parquet table")
     sweep.add_argument("scenario", nargs="?", help="scenario name (or --spec FILE)")

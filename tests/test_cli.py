@@ -59,6 +59,8 @@ def test_bad_run_arguments_exit_2_naming_the_problem(tmp_path):
     _one_line_exit_2(_run("run", "push", "--set", "push_time=3", "--duration", "2"), "push_time")
     _one_line_exit_2(_run("run", "thruster-failure", "--set", "fail_time=5", "--duration", "4"), "fail_time")
     _one_line_exit_2(_run("run", "walk", "--log", str(tmp_path / "log.csv")), ".parquet")
+    _one_line_exit_2(_run("run", "walk", "--realtime", "--view"), "--realtime")
+    _one_line_exit_2(_run("run", "jump", "--realtime", "--duration", "1"), "monitor")
 
 
 def test_unwritable_output_fails_before_the_run_and_writes_nothing(tmp_path):

@@ -7,8 +7,10 @@ what the walker uses (``fan_max``, ``failures``, ``lean_relaxed``, ``reset``) an
 submits at a re-plan tick and takes the plan two ticks later, so the plan of the state at tick ``k`` reaches the QP
 at tick ``k + 2`` (:data:`~harpy_wbc.locomotion.walker.MPC_BESIDE_DELAY_TICKS`) and the solve runs while the plant steps.
 
-The process is started on first use (``python -m harpy_wbc.mpc.beside``: a fresh interpreter that shares nothing
-with the parent and does not re-run its main script), talks pickled messages over its stdin and stdout, and is
+The process is started when the object is made, which waits until the child has built its MPC (about a second: a
+plant that runs in wall-clock time must not wait for it at the first plan). It is ``python -m harpy_wbc.mpc.beside``,
+a fresh interpreter that shares nothing with the parent and does not re-run its main script, talks pickled messages
+over its stdin and stdout, and is
 stopped by its own process id when :meth:`close` is called, when the object is collected, or when the parent ends;
 it ends itself when its stdin closes.
 """
@@ -39,6 +41,8 @@ def _serve(inbox, outbox) -> None:
     """The child: one LipMpc (from the first message), answering the parent's messages in order until stdin closes."""
     lip, config = pickle.load(inbox)
     mpc = LipMpc(lip, config)
+    pickle.dump(("ready",), outbox, protocol=pickle.HIGHEST_PROTOCOL)
+    outbox.flush()
     while True:
         try:
             message = pickle.load(inbox)
@@ -83,6 +87,7 @@ class MpcBeside:
         self.pending = False
         self._process: subprocess.Popen | None = None
         self._finalizer = None
+        self._start()
 
     @property
     def pid(self) -> int | None:
@@ -93,6 +98,19 @@ class MpcBeside:
                                          stdout=subprocess.PIPE)
         self._finalizer = weakref.finalize(self, _stop, self._process)
         self._send((self.lip, self.cfg))
+        if self._receive(START_TIMEOUT_S) != ("ready",):
+            self.close()
+            raise MpcProcessError("the MPC's process did not start")
+
+    def _receive(self, timeout: float):
+        if not select.select([self._process.stdout], [], [], timeout)[0]:
+            self.close()
+            raise MpcProcessError(f"the MPC's process gave no answer in {timeout:.0f} s")
+        try:
+            return pickle.load(self._process.stdout)
+        except (EOFError, OSError, pickle.UnpicklingError) as exc:
+            self.close()
+            raise MpcProcessError(f"the MPC's process died ({exc!r})") from None
 
     def _send(self, message) -> None:
         try:
@@ -106,8 +124,6 @@ class MpcBeside:
         """Send this tick's problem (:meth:`LipMpc.solve`'s arguments); the plan comes from :meth:`result`."""
         if self.pending:
             self.result()
-        if self._process is None:
-            self._start()
         self._send(("solve", args, kwargs, self.fan_max.copy()))
         self.pending = True
 
@@ -115,15 +131,7 @@ class MpcBeside:
         """The plan of the last :meth:`submit` (waits for it)."""
         if not self.pending:
             raise MpcProcessError("no plan was asked for")
-        timeout = START_TIMEOUT_S if self.last_plan is None else SOLVE_TIMEOUT_S
-        if not select.select([self._process.stdout], [], [], timeout)[0]:
-            self.close()
-            raise MpcProcessError(f"the MPC's process gave no plan in {timeout:.0f} s")
-        try:
-            plan, self.failures, self.lean_relaxed = pickle.load(self._process.stdout)
-        except (EOFError, OSError, pickle.UnpicklingError) as exc:
-            self.close()
-            raise MpcProcessError(f"the MPC's process died ({exc!r})") from None
+        plan, self.failures, self.lean_relaxed = self._receive(SOLVE_TIMEOUT_S)
         self.pending = False
         self.last_plan = plan
         return plan
@@ -134,8 +142,7 @@ class MpcBeside:
         return self.result()
 
     def reset(self) -> None:
-        if self._process is not None:
-            self._send(("reset",))
+        self._send(("reset",))
 
     def close(self) -> None:
         """Stop the child (by its process id, if it does not stop when asked)."""

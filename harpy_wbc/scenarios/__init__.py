@@ -24,8 +24,10 @@ def get_scenario(name: str) -> Scenario:
 
 
 def run(name: str, overrides: dict | None = None, duration: float | None = None, seed: int = 0,
-        progress=None, observer=None) -> RunResult:
-    """Run scenario ``name`` with ``overrides`` (key -> value or string) for ``duration`` s (default: its own)."""
+        progress=None, observer=None, realtime: bool = False) -> RunResult:
+    """Run scenario ``name`` with ``overrides`` (key -> value or string) for ``duration`` s (default: its own);
+    ``realtime``: the plant in its own process in wall-clock time (:mod:`harpy_wbc.scenarios.realtime`; no
+    ``progress`` or ``observer``)."""
     scenario = get_scenario(name)
     params = scenario.resolve(overrides)
     duration = scenario.duration if duration is None else float(duration)
@@ -33,7 +35,12 @@ def run(name: str, overrides: dict | None = None, duration: float | None = None,
         raise ParameterError(f"duration must be in (0, 600] s, got {duration!r}")
     missed = scenario.check_run(params, duration, seed, overrides)
     setup = scenario.build(params, seed)
-    result = run_setup(setup, name, params, duration, seed, progress, observer)
+    if realtime:
+        from harpy_wbc.scenarios.realtime import run_realtime
+
+        result = run_realtime(setup, name, params, duration, seed)
+    else:
+        result = run_setup(setup, name, params, duration, seed, progress, observer)
     m = result.metrics
     m["events_not_reached"] = missed  # events at their default times after the run's end: they did not happen
     gate = getattr(setup.controller, "gate", None)

@@ -67,6 +67,28 @@ def _sanitize(command: Command, previous: Command) -> Command:
                    mode=command.mode)
 
 
+def controller_tick(setup: ScenarioSetup, measurement, previous: Command) -> tuple[Command, int, float]:
+    """One tick of the set-up's controller, checked: its command (a non-finite entry replaced by ``previous``'s), the
+    command's limit violations (:func:`command_violations`), and the tick's time (microseconds)."""
+    t0 = time.perf_counter()
+    command = setup.controller(measurement)
+    tick_us = (time.perf_counter() - t0) * 1e6
+    return _sanitize(command, previous), command_violations(command, setup, previous), tick_us
+
+
+def controller_columns(controller, tick_us: float) -> dict:
+    """The log's columns of the controller's last tick: its internals (NaN where it has none), its time and, with a
+    base-state estimator, the estimate it used."""
+    internals = getattr(controller, "log", {}) or {}
+    columns = dict(pitch_f=internals.get("pitch", np.nan), roll_f=internals.get("roll", np.nan),
+                   capture=[internals.get("capture_x", np.nan), internals.get("capture_y", np.nan)], tick_us=tick_us,
+                   **controller_row(internals))
+    estimate = getattr(controller, "estimate", None)
+    if estimate is not None:  # what the controller took the base to be at the measurement's time (before this step)
+        columns.update(estimate_t=estimate[0], estimate_q=estimate[1], estimate_v=estimate[2])
+    return columns
+
+
 def run_setup(setup: ScenarioSetup, scenario: str, params: dict, duration: float, seed: int,
               progress=None, observer=None) -> RunResult:
     """Run a built set-up for ``duration`` seconds; ``progress(fraction)`` is called now and then,
@@ -89,16 +111,12 @@ def run_setup(setup: ScenarioSetup, scenario: str, params: dict, duration: float
     wall_start = time.perf_counter()
     try:
         for k in range(steps):
-            t0 = time.perf_counter()
-            command = controller(measurement)
-            tick_us = (time.perf_counter() - t0) * 1e6
-            violations += command_violations(command, setup, previous)
-            command = _sanitize(command, previous)
+            command, violated, tick_us = controller_tick(setup, measurement, previous)
+            violations += violated
             previous = command
             measurement = plant.step(command)
             if setup.monitor is not None:
                 setup.monitor(plant)
-            internals = getattr(controller, "log", {}) or {}
             com, _ = plant.center_of_mass()
             rpy = plant.true_rpy()
             other = plant.other_body_on_ground()
@@ -110,14 +128,8 @@ def run_setup(setup: ScenarioSetup, scenario: str, params: dict, duration: float
                 thrust=measurement.thrust, thrust_cmd=command.thrust, gimbal_cmd=getattr(command, "gimbal", (np.nan, np.nan)),
                 joint_cmd=command.joint_position if plant.config.drive_mode == "position" else command.joint_torque,
                 joint_q=plant.actuated_positions(), joint_torque=plant.joint_torques(), joint_vel=plant.joint_velocities(),
-                imu_rpy=measurement.imu_rpy, imu_true_rpy=rpy,
-                pitch_f=internals.get("pitch", np.nan), roll_f=internals.get("roll", np.nan),
-                capture=[internals.get("capture_x", np.nan), internals.get("capture_y", np.nan)],
-                tick_us=tick_us, **controller_row(internals),
+                imu_rpy=measurement.imu_rpy, imu_true_rpy=rpy, **controller_columns(controller, tick_us),
             )
-            estimate = getattr(controller, "estimate", None)
-            if estimate is not None:  # what the controller took the base to be at the measurement's time (before this step)
-                log.append(estimate_t=estimate[0], estimate_q=estimate[1], estimate_v=estimate[2])
             if fall_time is None and fallen(measurement.q[:3], rpy, other, setup.nominal_height, plant.config.terrain.height):
                 fall_time = measurement.t
             if fall_time is not None and measurement.t > fall_time + STOP_AFTER_FALL_S:
