@@ -196,3 +196,23 @@ def test_the_seed_sets_the_sensor_noise_only_with_the_estimator():
 
     assert speed(False, 0) == speed(False, 1)
     assert speed(True, 0) != speed(True, 1)
+
+
+def test_a_gyro_bias_is_learnt_from_fresh_readings_and_not_from_an_imu_holding_one(robot):
+    """A 0.05 rad/s roll-rate bias on a robot at rest: learnt to within 10 % in 8 s from noisy readings; readings
+    repeated exactly (an IMU holding its last value) teach the bias nothing."""
+    q0, v0 = robot.q_neutral.copy(), np.zeros(robot.model.nv)
+    rng = np.random.default_rng(0)
+    fresh, held = (BaseStateEstimator(robot, DT, config=EstimatorConfig(level_time=0.0)) for _ in range(2))
+    for est in (fresh, held):
+        est.reset(q0)
+    bias = np.array([0.05, 0.0, 0.0])
+    reading = (np.zeros(3), bias.copy())
+    for k in range(4000):
+        noisy = (rng.normal(scale=1e-3, size=3), bias + rng.normal(scale=1e-3, size=3))
+        fresh.update(*noisy, UP, q0, v0, PLANTED)
+        if k == 0:
+            reading = noisy
+        held.update(*reading, UP, q0, v0, PLANTED)  # the same sample, over and over
+    assert fresh.gyro_bias[0] == pytest.approx(0.05, rel=0.1)
+    assert np.all(np.abs(held.gyro_bias) < 1e-5)  # (the first reading alone, before it was seen twice)

@@ -106,7 +106,7 @@ class EstimatorConfig:
     loaded_spring: float = 0.001
     relock_time: float = 0.2
     flight_time: float = 0.3
-    gyro_bias_time_constant: float = 2.0
+    gyro_bias_time_constant: float = 1.0
     level_time: float = 0.4
 
     def __post_init__(self):
@@ -204,6 +204,7 @@ class BaseStateEstimator:
             self.x[6 + 3 * i:9 + 3 * i] = self.x[0:3] + rel[i]
         self.P = np.eye(12) * 1e-6
         self.spikes, self._gated, self._started = 0, 0, True
+        self._last_imu: tuple | None = None  # the last (rpy, gyro) read: a reading equal to it is the IMU holding
         self.gyro_bias = np.zeros(3)
         self.tilt_bias = np.zeros(2)  # rad: the IMU's roll and pitch bias, from the levelling
         self._level_sum, self._level_n = np.zeros(5), 0  # accelerometer (3) and IMU roll, pitch sums while levelling
@@ -255,8 +256,11 @@ class BaseStateEstimator:
             R, self._gated = measured, 0
         else:
             R, self._gated = R @ pin.exp3(e * min(1.0, self.dt / c.attitude_time_constant)), 0
-            if c.gyro_bias_time_constant > 0:  # a lasting innovation is the gyro's bias: integrate it out
+            held = self._last_imu is not None and np.array_equal(rpy, self._last_imu[0]) and \
+                np.array_equal(gyro, self._last_imu[1])  # a noisy sensor never repeats itself: it is holding a value
+            if c.gyro_bias_time_constant > 0 and not held:  # a lasting innovation is the gyro's bias: integrate it out
                 self.gyro_bias = self.gyro_bias - e * (self.dt / (c.attitude_time_constant * c.gyro_bias_time_constant))
+        self._last_imu = (rpy.copy(), gyro.copy())
         self._ticks += 1
         if self._ticks % 256 == 0:  # keep it a rotation (products of exp3 drift by about 1e-16 a tick)
             R = pin.Quaternion(R).normalized().toRotationMatrix()

@@ -47,8 +47,10 @@ NORMAL_MARGIN_KEY = Key("friction_normal_margin_n", 0.0, "the QP's friction pyra
                         "inside mu (f_n - this) (N; 0: mu f_n): MuJoCo's normal force falls short of the plan", 0.0, 20.0)
 MPC_BESIDE_KEY = Key("mpc_beside", False, "on: the MPC runs in its own process beside the whole-body tick, its plan "
                      "reaching the QP one control period later (off: solved within the tick)")
+FRICTION_OBSERVER_KEY = Key("friction_observer", True, "with friction_comp_nm: on, each drive's friction is learnt "
+                            "from the swing legs' dynamics, starting from friction_comp_nm; off: friction_comp_nm throughout")
 # every full-stack scenario's keys beside its own: the controller's view, the robot as it is, the ablations
-STACK_KEYS = (ESTIMATOR_KEY, NAN_KEY, *PLANT_KEYS, FRICTION_COMP_KEY, PLAN_MU_KEY, NORMAL_MARGIN_KEY, MPC_BESIDE_KEY,
+STACK_KEYS = (ESTIMATOR_KEY, NAN_KEY, *PLANT_KEYS, FRICTION_COMP_KEY, FRICTION_OBSERVER_KEY, PLAN_MU_KEY, NORMAL_MARGIN_KEY, MPC_BESIDE_KEY,
               GOVERNOR_KEY, ROLL_TERM_KEY)
 
 
@@ -95,6 +97,7 @@ def walking_setup(params: dict, seed: int, *, terrain: Terrain | None = None, wa
     cap = min(1.0, (relief_thrust + thrust_share * robot.mass * planner_gravity) / weight + 0.1)
     config = WbcConfig(dt=plant.config.control_dt, max_thrust_fraction=cap if thrusters else 0.0, use_thrusters=thrusters,
                        drive_friction_comp_nm=float(params.get("friction_comp_nm", 0.0)),
+                       friction_observer=bool(params.get("friction_observer", True)),
                        friction_normal_margin=float(params.get("friction_normal_margin_n", 0.0)),
                        min_collective_thrust=relief_thrust)
     config.weights["thrust_net_horizontal"] = net_horizontal_weight

@@ -20,8 +20,9 @@ from time import perf_counter
 
 import numpy as np
 
-from harpy_wbc.model.robot import HarpyModel
+from harpy_wbc.model.robot import ACTUATED_JOINTS, HarpyModel
 from harpy_wbc.types import Command
+from harpy_wbc.wbc.friction import FrictionObserver, feed_forward
 from harpy_wbc.wbc.problem import References, WbcBuilder, WbcConfig
 from harpy_wbc.wbc.solve import WbcSolver, relaxed
 from harpy_wbc.wbc.state import RobotState
@@ -93,7 +94,6 @@ class StandingReference:
         return References(com=self.com.copy(), base_rotation=self._rotation, posture=self.posture)
 
 
-FRICTION_SMOOTHING_RADPS = 0.1  # the friction feed-forward's tanh width: full compensation above about 0.2 rad/s
 
 
 class WholeBodyQp:
@@ -122,6 +122,11 @@ class WholeBodyQp:
         self._last_command: Command | None = None
         self._gimbal = np.zeros(2)
         self.timing: dict = {}
+        c = self.config
+        self.friction = None  # the drives' friction observer (with a friction feed-forward and friction_observer)
+        if c.drive_friction_comp_nm > 0.0 and c.friction_observer:
+            legs = [name.split("_", 1)[0] for name in ACTUATED_JOINTS]
+            self.friction = FrictionObserver(0.0, self.builder.act_v, legs, self.builder.damping, c.dt)
 
     def __call__(self, state: RobotState, refs: References, thrust: np.ndarray) -> Command:
         """The command for this tick: ``state`` the robot now, ``refs`` what to track, ``thrust`` the fans'
@@ -147,8 +152,10 @@ class WholeBodyQp:
             torque = solution.torque
             friction = self.config.drive_friction_comp_nm
             if friction > 0.0:  # the drives' Coulomb friction, fed forward along each joint's motion (smoothed at rest)
-                torque = np.clip(torque + friction * np.tanh(state.v[self.builder.act_v] / FRICTION_SMOOTHING_RADPS),
-                                 -self.tau_max, self.tau_max)
+                act = self.builder.act_v
+                if self.friction is not None:
+                    friction = self.friction.learn(state.v)
+                torque = np.clip(torque + feed_forward(friction, state.v[act], solution.dv[act]), -self.tau_max, self.tau_max)
             command = Command(joint_torque=torque, thrust=solution.thrust_command, gimbal=solution.gimbal, mode="torque")
             self._last_command = command
         else:
@@ -160,5 +167,7 @@ class WholeBodyQp:
                               thrust=safe_thrust if last is None else np.minimum(last.thrust, safe_thrust),
                               gimbal=self._gimbal.copy(), mode="torque")
         self._gimbal = command.gimbal  # (a fresh array each tick: the solution's, or the copy above)
+        if self.friction is not None:
+            self.friction.remember(state.M, state.h, state.v, command.joint_torque, refs.contact)
         self.timing = {"build": t3 - t2, "solve": t4 - t3, "command": perf_counter() - t4}
         return command

@@ -181,6 +181,7 @@ class WbcConfig:
     min_collective_thrust: float = 0.0  # N: the fans' vertical thrust together at least this (as the lag allows)
     torso_yaw_share: float = 1.0  # the torso task's weight on its yaw row (base z) as a share of its roll and pitch rows'
     drive_friction_comp_nm: float = 0.0  # N m: Coulomb friction the drives are believed to have, added to each torque
+    friction_observer: bool = True  # with a friction feed-forward: learn each drive's friction from the swing legs
 
     def __post_init__(self):
         if not (isinstance(self.drive_friction_comp_nm, (int, float)) and 0.0 <= self.drive_friction_comp_nm <= 4.0):
@@ -332,7 +333,8 @@ class WbcBuilder:
         self.spring_v = np.array([robot.v_index[n] for n in SPRING_JOINTS])
         self.spring_q = np.array([robot.q_index[n] for n in SPRING_JOINTS])
         self.unact_v = np.concatenate([np.arange(6), self.spring_v])
-        self.tau_max = p.drive.peak_torque * (1.0 - self.config.torque_margin)
+        # the QP plans within what is left of the drives' peak once the friction feed-forward is added
+        self.tau_max = max(p.drive.peak_torque * (1.0 - self.config.torque_margin) - self.config.drive_friction_comp_nm, 0.0)
         self.q_lower = robot.model.lowerPositionLimit[self.act_q]
         self.q_upper = robot.model.upperPositionLimit[self.act_q]
         self.v_max = robot.model.velocityLimit[self.act_v]
