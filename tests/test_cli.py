@@ -91,10 +91,10 @@ def test_ctrl_c_exits_130_with_one_line(tmp_path):
     import signal
     import time
 
-    proc = subprocess.Popen([sys.executable, "-m", "harpy_wbc.cli", "run", "walk", "--duration", "60", "--quiet",
+    proc = subprocess.Popen([sys.executable, "-m", "harpy_wbc.cli", "run", "walk", "--duration", "120", "--quiet",
                              "--json", str(tmp_path / "m.json")], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True)
-    time.sleep(8.0)  # imported and running
+    time.sleep(12.0)  # imported and running (a loaded machine imports slowly; 120 s of walking takes 30 s or more)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, err

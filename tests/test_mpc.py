@@ -150,6 +150,26 @@ def test_forms_solve_and_hand_references_down(form):
         np.testing.assert_allclose(plan.thrust.sum(axis=1), 8.0, atol=1e-5)
 
 
+def test_ctrl_c_inside_casadi_stops_the_run_and_a_solver_error_falls_back(monkeypatch):
+    """CasADi reports Ctrl-C during its evaluation as a RuntimeError; it must reach the user as KeyboardInterrupt."""
+    mpc = LipMpc(LIP, MpcConfig())
+    args = ([0.0, 0.0, 0.3, 0.2], [0.0, -0.15], "right", 0.2, (0.3, 0.0), (4.0, 4.0))
+
+    def interrupted(*_):
+        raise RuntimeError('.../casadi_interrupt.hpp failed.\nInterrupted by user')
+
+    monkeypatch.setattr(mpc, "_solve", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        mpc.solve(*args)
+
+    def broken(*_):
+        raise RuntimeError("a solver's own error")
+
+    monkeypatch.setattr(mpc, "_solve", broken)
+    plan = mpc.solve(*args)
+    assert not plan.ok and mpc.failures == 1 and "solver's own error" in plan.info["reason"]
+
+
 def test_a_late_solve_falls_back_to_the_capture_point_law():
     mpc = LipMpc(LIP, MpcConfig(budget_s=1e-7))
     s = [0.0, 0.0, 0.2, 0.3]

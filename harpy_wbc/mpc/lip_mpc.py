@@ -375,6 +375,8 @@ class LipMpc:
                 plan = self._solve(*args, None)
             reason = plan.info.get("status", "")
         except (RuntimeError, ValueError, np.linalg.LinAlgError, ParameterError) as exc:
+            if "Interrupted by user" in str(exc):  # CasADi turns Ctrl-C into a RuntimeError: it is the user's, not ours
+                raise KeyboardInterrupt from None
             plan, reason = None, f"{type(exc).__name__}: {exc}"
         elapsed = time.perf_counter() - t0
         if plan is None or not plan.ok or elapsed > self.cfg.budget_s:

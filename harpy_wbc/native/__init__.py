@@ -1,9 +1,10 @@
 """The whole-body tick's compiled hot path: load it and say whether it is in use.
 
 ``wbc_tick.cpp`` computes the Pinocchio quantities of :meth:`harpy_wbc.wbc.state.RobotState.update` and the
-per-tick rows of :meth:`harpy_wbc.wbc.problem.WbcBuilder.build`, and solves the QP with DAQP, in C++ against
+per-tick rows of :meth:`harpy_wbc.wbc.problem.WbcBuilder.build`, and solves the QP with DAQP;
+``measurement_check.cpp`` holds the measurement gate's bounds check. Both are C++ against
 the Pinocchio headers and libraries that the ``pin`` wheel ships (its ``cmeel.prefix``) and Eigen from
-``cmeel-eigen``. It is compiled at ``pip install`` by the package's build backend (scikit-build-core running
+``cmeel-eigen``, compiled at ``pip install`` by the package's build backend (scikit-build-core running
 ``CMakeLists.txt``; DAQP's C sources come from its published source package, checked by SHA-256) into the
 module ``harpy_wbc.native._wbc_tick``. It is the only implementation of those rows: the whole-body QP needs it
 (:class:`NativeBuildError` at construction when it is missing). ``tests/test_native.py`` checks what it computes
