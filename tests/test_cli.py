@@ -93,7 +93,8 @@ def test_ctrl_c_exits_130_with_one_line(tmp_path):
 
     proc = subprocess.Popen([sys.executable, "-m", "harpy_wbc.cli", "run", "walk", "--duration", "120", "--quiet",
                              "--json", str(tmp_path / "m.json")], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True)
+                            text=True, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    # (a test run started in the background inherits SIGINT ignored, and so would the CLI: it gets Ctrl-C's default)
     time.sleep(12.0)  # imported and running (a loaded machine imports slowly; 120 s of walking takes 30 s or more)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=60)
