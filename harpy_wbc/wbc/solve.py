@@ -79,7 +79,9 @@ class WbcSolver:
         solver: ``"proxsuite"`` (direct, warm-started) or a qpsolvers backend name (``"proxqp"``,
             ``"daqp"``, ``"osqp"``, ...).
         tolerance: accepted constraint violation.
-        max_thrust, gimbal_range, tau_max: the command's limits (N, rad, N m; no torque clip when None).
+        max_thrust: the fans' largest thrust command (N).
+        gimbal_range: the gimbals' largest tilt (rad).
+        tau_max: the joint torques' clip (N m; none when None).
     """
 
     def __init__(self, solver: str = "daqp", tolerance: float = 1e-5, max_thrust: float = 53.0,
