@@ -31,9 +31,9 @@ import numpy as np
 
 from harpy_wbc.errors import HarpyError, ParameterError
 from harpy_wbc.log import SimLog
-from harpy_wbc.metrics import compute_metrics, fallen
 from harpy_wbc.scenarios.base import ScenarioSetup
-from harpy_wbc.scenarios.runner import STOP_AFTER_FALL_S, RunResult, controller_columns, controller_tick
+from harpy_wbc.scenarios.runner import (STOP_AFTER_FALL_S, RunResult, controller_columns, controller_tick, plant_columns,
+                                        run_metrics)
 from harpy_wbc.sim.plant import check_drive_mode
 from harpy_wbc.sim.transport import SharedLink
 from harpy_wbc.types import Command
@@ -89,42 +89,32 @@ def plant_process(job: dict, channel) -> None:
         m = plant.measure()
         link.write_measurement(0, m)
         channel.write(RING)
-        collector = _no_collector_pauses()
-        collector.__enter__()
         give_up = time.monotonic() + START_TIMEOUT_S
         while (first := link.read_command()) is None or first[0] != 0:  # the clock starts with the first command
             if time.monotonic() > give_up or os.getppid() != parent:
                 raise RealtimeError("the controller sent no first command")
             time.sleep(1e-4)
         origin = time.monotonic()
-        link.start(origin)
         rows, missed, fall_time = [], [], None
         tick, command = first
-        for k in range(steps):
-            _wait_until(origin + k * dt)
-            late_us = (time.monotonic() - origin - k * dt) * 1e6
-            tick, command = link.read_command() or (tick, command)  # (a busy slot: the last command stands)
-            if tick != k:
-                missed.append(k)
-            t_step = time.monotonic()
-            m = plant.step(command)
-            step_us = (time.monotonic() - t_step) * 1e6
-            link.write_measurement(k + 1, m)  # first: the record below is made while the controller runs
-            channel.write(RING)
-            com, _ = plant.center_of_mass()
-            rpy = plant.true_rpy()
-            other = plant.other_body_on_ground()
-            rows.append(dict(tick=tick, plant_late_us=late_us, plant_step_us=step_us, t=m.t, q=m.q, v=m.v, com=com, foot_pos=plant.foot_positions(),
-                             foot_force=[m.foot_forces["left"], m.foot_forces["right"]], other_contact=float(other),
-                             thrust=m.thrust, thrust_cmd=command.thrust, gimbal_cmd=command.gimbal,
-                             joint_cmd=command.joint_position if plant.config.drive_mode == "position" else command.joint_torque,
-                             joint_q=plant.actuated_positions(), joint_torque=plant.joint_torques(),
-                             joint_vel=plant.joint_velocities(), imu_rpy=m.imu_rpy, imu_true_rpy=rpy))
-            if fall_time is None and fallen(m.q[:3], rpy, other, setup.nominal_height, plant.config.terrain.height):
-                fall_time = m.t
-            if (fall_time is not None and m.t > fall_time + STOP_AFTER_FALL_S) or os.getppid() != parent:
-                break
-        collector.__exit__(None, None, None)
+        with _no_collector_pauses():
+            for k in range(steps):
+                _wait_until(origin + k * dt)
+                late_us = (time.monotonic() - origin - k * dt) * 1e6
+                tick, command = link.read_command() or (tick, command)  # (a busy slot: the last command stands)
+                if tick != k:
+                    missed.append(k)
+                t_step = time.monotonic()
+                m = plant.step(command)
+                step_us = (time.monotonic() - t_step) * 1e6
+                link.write_measurement(k + 1, m)  # first: the record below is made while the controller runs
+                channel.write(RING)
+                columns, down = plant_columns(setup, m, command)
+                rows.append(dict(tick=tick, plant_late_us=late_us, plant_step_us=step_us, **columns))
+                if fall_time is None and down:
+                    fall_time = m.t
+                if (fall_time is not None and m.t > fall_time + STOP_AFTER_FALL_S) or os.getppid() != parent:
+                    break
         link.finish()
         channel.write(RECORD + pickle.dumps({"rows": rows, "missed": missed, "wall_s": time.monotonic() - origin},
                                             protocol=pickle.HIGHEST_PROTOCOL))
@@ -249,11 +239,7 @@ def run_realtime(setup: ScenarioSetup, scenario: str, params: dict, duration: fl
         if close is not None:
             close()
     log = _merge(out["rows"], ticks)
-    mpc_us = log.mpc_solve_us[np.isfinite(log.mpc_solve_us)] if len(log) else np.zeros(0)
-    metrics = compute_metrics(log, setup, params, scenario, seed, out["wall_s"], violations,
-                              qp_failures=getattr(controller, "qp_failures", None),
-                              mpc_failures=getattr(controller, "mpc_failures", None),
-                              mpc_us=mpc_us if mpc_us.size else None)
+    metrics = run_metrics(log, setup, params, scenario, seed, out["wall_s"], violations)
     metrics["realtime"] = True
     metrics["deadline_misses"] = len(out["missed"])
     metrics["deadline_miss_times_s"] = [round(k * plant.config.control_dt, 3) for k in out["missed"][:20]]  # the first 20

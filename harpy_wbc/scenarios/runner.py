@@ -89,6 +89,35 @@ def controller_columns(controller, tick_us: float) -> dict:
     return columns
 
 
+def plant_columns(setup: ScenarioSetup, measurement, command: Command) -> tuple[dict, bool]:
+    """The log's columns of the plant after a step (the simulator's state, the command that acted) and whether the
+    robot has fallen (:func:`~harpy_wbc.metrics.fallen`)."""
+    plant = setup.plant
+    com, _ = plant.center_of_mass()
+    rpy = plant.true_rpy()
+    other = plant.other_body_on_ground()
+    columns = dict(
+        t=measurement.t, q=measurement.q, v=measurement.v, com=com, foot_pos=plant.foot_positions(),
+        foot_force=[measurement.foot_forces["left"], measurement.foot_forces["right"]], other_contact=float(other),
+        thrust=measurement.thrust, thrust_cmd=command.thrust, gimbal_cmd=getattr(command, "gimbal", (np.nan, np.nan)),
+        joint_cmd=command.joint_position if plant.config.drive_mode == "position" else command.joint_torque,
+        joint_q=plant.actuated_positions(), joint_torque=plant.joint_torques(), joint_vel=plant.joint_velocities(),
+        imu_rpy=measurement.imu_rpy, imu_true_rpy=rpy)
+    down = fallen(measurement.q[:3], rpy, other, setup.nominal_height, plant.config.terrain.height)
+    return columns, down
+
+
+def run_metrics(log: SimLog, setup: ScenarioSetup, params: dict, scenario: str, seed: int, wall: float,
+                violations: int) -> dict:
+    """The metrics of a run's log (:func:`~harpy_wbc.metrics.compute_metrics`) with the controller's counts."""
+    controller = setup.controller
+    mpc_us = log.mpc_solve_us[np.isfinite(log.mpc_solve_us)] if len(log) else np.zeros(0)
+    return compute_metrics(log, setup, params, scenario, seed, wall, violations,
+                           qp_failures=getattr(controller, "qp_failures", None),
+                           mpc_failures=getattr(controller, "mpc_failures", None),
+                           mpc_us=mpc_us if mpc_us.size else None)
+
+
 def run_setup(setup: ScenarioSetup, scenario: str, params: dict, duration: float, seed: int,
               progress=None, observer=None) -> RunResult:
     """Run a built set-up for ``duration`` seconds; ``progress(fraction)`` is called now and then,
@@ -117,20 +146,9 @@ def run_setup(setup: ScenarioSetup, scenario: str, params: dict, duration: float
             measurement = plant.step(command)
             if setup.monitor is not None:
                 setup.monitor(plant)
-            com, _ = plant.center_of_mass()
-            rpy = plant.true_rpy()
-            other = plant.other_body_on_ground()
-            log.append(
-                t=measurement.t, q=measurement.q, v=measurement.v, com=com,
-                foot_pos=plant.foot_positions(),
-                foot_force=[measurement.foot_forces["left"], measurement.foot_forces["right"]],
-                other_contact=float(other),
-                thrust=measurement.thrust, thrust_cmd=command.thrust, gimbal_cmd=getattr(command, "gimbal", (np.nan, np.nan)),
-                joint_cmd=command.joint_position if plant.config.drive_mode == "position" else command.joint_torque,
-                joint_q=plant.actuated_positions(), joint_torque=plant.joint_torques(), joint_vel=plant.joint_velocities(),
-                imu_rpy=measurement.imu_rpy, imu_true_rpy=rpy, **controller_columns(controller, tick_us),
-            )
-            if fall_time is None and fallen(measurement.q[:3], rpy, other, setup.nominal_height, plant.config.terrain.height):
+            columns, down = plant_columns(setup, measurement, command)
+            log.append(**columns, **controller_columns(controller, tick_us))
+            if fall_time is None and down:
                 fall_time = measurement.t
             if fall_time is not None and measurement.t > fall_time + STOP_AFTER_FALL_S:
                 break
@@ -145,9 +163,5 @@ def run_setup(setup: ScenarioSetup, scenario: str, params: dict, duration: float
     wall = time.perf_counter() - wall_start
     if progress is not None:
         progress(1.0)
-    mpc_us = log.mpc_solve_us[np.isfinite(log.mpc_solve_us)] if len(log) else np.zeros(0)
-    metrics = compute_metrics(log, setup, params, scenario, seed, wall, violations,
-                              qp_failures=getattr(controller, "qp_failures", None),
-                              mpc_failures=getattr(controller, "mpc_failures", None),
-                              mpc_us=mpc_us if mpc_us.size else None)
+    metrics = run_metrics(log, setup, params, scenario, seed, wall, violations)
     return RunResult(metrics=metrics, log=log, setup=setup)

@@ -5,7 +5,7 @@ controller writes, the plant reads), each under a sequence lock: the writer make
 and makes it even again; a reader copies the slot and keeps the copy only if the counter was even and unchanged, so
 it never sees half a sample; a slot found busy reads as no news (the last sample read stands). Each slot carries its tick: the command for the measurement of tick ``k`` carries
 ``k``, which tells the plant whether the controller answered in time. The newest sample wins: there is no queue.
-Flags: ``started`` (the plant's wall-clock origin is set), ``done`` (the plant has stopped). SI units, the layouts of
+A flag: ``done`` (the plant has stopped). SI units, the layouts of
 :class:`~harpy_wbc.types.Measurement` and :class:`~harpy_wbc.types.Command`.
 """
 
@@ -19,7 +19,7 @@ from harpy_wbc.types import Command, Measurement
 
 _MODES = {None: 0.0, "position": 1.0, "torque": 2.0}
 _MODE_NAMES = {0: None, 1: "position", 2: "torque"}
-_FLAGS = 4  # started, done, wall-clock origin (s, time.monotonic), spare
+_FLAGS = 1  # done
 
 
 class _Slot:
@@ -27,6 +27,11 @@ class _Slot:
 
     def __init__(self, block: np.ndarray):
         self._lock, self._data = block[:1], block[1:]
+
+    @property
+    def written(self) -> bool:
+        """Written at least once."""
+        return bool(self._lock[0])
 
     def write(self, values: np.ndarray) -> None:
         self._lock[0] += 1.0  # odd: being written
@@ -70,26 +75,14 @@ class SharedLink:
         self._command = _Slot(block[c0:c0 + 1 + self._c_size])
         self._block = block
 
-    # ---- flags
-    @property
-    def started(self) -> bool:
-        return bool(self._flags[0])
-
+    # ---- the plant's flag
     @property
     def done(self) -> bool:
-        return bool(self._flags[1])
-
-    @property
-    def origin(self) -> float:
-        """The plant's wall-clock origin (s, ``time.monotonic``): tick ``k`` is stepped at ``origin + k dt``."""
-        return float(self._flags[2])
-
-    def start(self, origin: float) -> None:
-        self._flags[2] = origin
-        self._flags[0] = 1.0
+        """The plant has stopped."""
+        return bool(self._flags[0])
 
     def finish(self) -> None:
-        self._flags[1] = 1.0
+        self._flags[0] = 1.0
 
     # ---- samples
     def write_measurement(self, tick: int, m: Measurement) -> None:
@@ -101,7 +94,7 @@ class SharedLink:
     def read_measurement(self) -> tuple[int, Measurement] | None:
         """The newest measurement and its tick (None: none yet, or its slot busy)."""
         x, nq, nv = self._measurement.read(), self.nq, self.nv
-        if x is None or not self._measurement._lock[0]:
+        if x is None or not self._measurement.written:
             return None
         i = 2 + nq + nv
         accel = x[i + 7:i + 10] if x[i + 6] else None
@@ -117,7 +110,7 @@ class SharedLink:
     def read_command(self) -> tuple[int, Command] | None:
         """The newest command and the tick of the measurement it answers (None: none yet, or its slot busy)."""
         x = self._command.read()
-        if x is None or not self._command._lock[0]:
+        if x is None or not self._command.written:
             return None
         return int(x[0]), Command(joint_position=x[2:8], joint_torque=x[8:14], thrust=x[14:16], gimbal=x[16:18],
                                   mode=_MODE_NAMES[int(x[1])])

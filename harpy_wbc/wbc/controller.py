@@ -94,8 +94,6 @@ class StandingReference:
         return References(com=self.com.copy(), base_rotation=self._rotation, posture=self.posture)
 
 
-
-
 class WholeBodyQp:
     """The torque-control whole-body QP of one tick (its commands need a plant with ``drive_mode="torque"``).
 

@@ -385,13 +385,10 @@ class WbcBuilder:
         for side in SIDES:
             self.rows[f"friction_{side}"] = slice(r, r + 5)
             r += 5
-        tan_g = self._tan_gimbal
         for j, side in enumerate(SIDES):
             ts = L.thrust(j)
             self.rows[f"thrust_{side}"] = slice(r, r + 3 + len(self.chords))
-            self.G[r, ts] = [1.0, -tan_g]  # t_x - tan(g) t_z <= 0: inside the gimbal cone
-            self.G[r + 1, ts] = [-1.0, -tan_g]
-            self.gup[r:r + 2] = 0.0
+            self.gup[r:r + 2] = 0.0  # the gimbal's two rows, <= 0: the cone or the wedge, written each build
             for c, (mid, _) in enumerate(self.chords):
                 self.G[r + 2 + c, ts] = [math.sin(mid), math.cos(mid)]
             r += 3 + len(self.chords)

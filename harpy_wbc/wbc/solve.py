@@ -211,9 +211,9 @@ class WbcSolver:
 
 def _solved(p: WbcProblem, x: np.ndarray, torque, thrust_command, gimbal, status: str, solve_us: float) -> WbcSolution:
     """A successful solution record: ``x`` split by the problem's layout, with the command it makes."""
-    nv = p.layout.nv  # (positional: this runs every tick)
-    return WbcSolution(True, status, x, x[:nv], x[nv:nv + 6].reshape(2, 3), x[nv + 6:nv + 10].reshape(2, 2), torque,
-                       thrust_command, gimbal, x[nv + 10:nv + 12], None, {}, solve_us)
+    L = p.layout  # (the record's fields positional: this runs every tick)
+    return WbcSolution(True, status, x, x[L.dv], x[L.forces].reshape(2, 3), x[L.thrusts].reshape(2, 2), torque,
+                       thrust_command, gimbal, x[L.stop(0):L.stop(1) + 1], None, {}, solve_us)
 
 
 def task_residuals(p: WbcProblem, x: np.ndarray) -> dict:
